@@ -120,3 +120,19 @@ TEST(Model, NoGradInferenceMatchesTheGraphForward) {
   torch::Tensor b = model->forwardWindow(f.features, poses, betas, 1.0 / 30, s2).X;
   EXPECT_TRUE(torch::allclose(a, b, 1e-5, 1e-6));
 }
+
+TEST(Model, ResidualSwitchedOffLeavesThePosingJacobians) {
+  Fixture f("trj");
+  torch::manual_seed(5);
+  TrjModel model(f.config, 6);
+  torch::Tensor poses = torch::randn({8, 6}), betas = torch::randn({16});
+  SequenceState on = model->startSequence(f.features);
+  WindowOutput full = model->forwardWindow(f.features, poses, betas, 0.1, on);
+  model->setResidualEnabled(false);
+  SequenceState off = model->startSequence(f.features);
+  WindowOutput posing = model->forwardWindow(f.features, poses, betas, 0.1, off);
+  EXPECT_FALSE(posing.residual.defined());
+  EXPECT_TRUE(torch::allclose(posing.J, full.posing));   // J = J^P
+  EXPECT_TRUE(torch::allclose(posing.J, full.J - full.residual, 1e-5, 1e-6));
+  EXPECT_FALSE(torch::allclose(posing.J, full.J));       // the residual did something
+}

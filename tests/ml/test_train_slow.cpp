@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 
 #include "support/datasets.hpp"
 #include "support/meshes.hpp"
@@ -139,4 +140,80 @@ TEST(Train, NonFiniteLossStopsTheRunAndKeepsTheLastGoodCheckpoint) {
   EXPECT_NE(message.find("latest.pt"), std::string::npos) << message;
   LoadedCheckpoint last = loadCheckpoint((dir / "run" / "checkpoints" / "latest.pt").string());
   for (const auto& p : last.model->parameters()) EXPECT_TRUE(torch::isfinite(p).all().item<bool>());
+}
+
+namespace {
+// name -> detached copy of every parameter of a checkpoint.
+std::map<std::string, torch::Tensor> namedParameters(const std::string& checkpoint) {
+  LoadedCheckpoint c = loadCheckpoint(checkpoint);
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& p : c.model->named_parameters()) out[p.key()] = p.value().detach().clone();
+  return out;
+}
+bool startsWithAny(const std::string& name, const std::vector<std::string>& prefixes) {
+  for (const auto& p : prefixes)
+    if (name.rfind(p, 0) == 0) return true;
+  return false;
+}
+}  // namespace
+
+TEST(Train, WarmStartCopiesTheSourceAndFrozenParametersStayFixed) {
+  setThreadCount(1);
+  auto dir = tempDir("train-warm");
+  std::string data = tinyDataset((dir / "data").string(), {"walk"}, 32, 1);
+  TrainConfig njf = smallTrainConfig(data);
+  njf.model.method = "njf";
+  njf.max_steps = 6;
+  train(njf, quiet((dir / "njf").string()));
+  const std::string source = (dir / "njf" / "checkpoints" / "latest.pt").string();
+
+  TrainConfig trj = smallTrainConfig(data);
+  trj.init_from = source;
+  const std::vector<std::string> frozen{"posing", "face_mlp", "jac_fc"};
+  trj.freeze = frozen;
+  trj.max_steps = 6;
+  train(trj, quiet((dir / "trj").string()));
+
+  auto before = namedParameters(source);
+  auto after = namedParameters((dir / "trj" / "checkpoints" / "latest.pt").string());
+  int kept = 0, trained = 0;
+  for (const auto& [name, value] : after) {
+    if (startsWithAny(name, frozen)) {
+      ASSERT_TRUE(before.count(name)) << name;
+      EXPECT_TRUE(torch::equal(value, before.at(name))) << name << " moved although frozen";
+      ++kept;
+    } else if (name.rfind("residual", 0) == 0) {
+      ++trained;
+    }
+  }
+  EXPECT_GT(kept, 4);
+  EXPECT_GT(trained, 0);
+  // The warm-started, unfrozen run moves the posing network away from the source.
+  trj.freeze.clear();
+  train(trj, quiet((dir / "trj-free").string()));
+  auto free = namedParameters((dir / "trj-free" / "checkpoints" / "latest.pt").string());
+  EXPECT_FALSE(torch::equal(free.at("posing.linear0.weight"), before.at("posing.linear0.weight")));
+}
+
+TEST(Train, WarmStartAndFreezeRefuseWhatCannotApply) {
+  setThreadCount(1);
+  auto dir = tempDir("train-warm-bad");
+  std::string data = tinyDataset((dir / "data").string(), {"walk"}, 16, 1);
+  TrainConfig c = smallTrainConfig(data);
+  c.max_steps = 1;
+  c.freeze = {"no_such_module"};
+  try {
+    train(c, quiet((dir / "a").string()));
+    ADD_FAILURE() << "an unknown freeze prefix was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such_module"), std::string::npos) << e.what();
+  }
+  c.freeze.clear();
+  c.init_from = (dir / "missing.pt").string();
+  try {
+    train(c, quiet((dir / "b").string()));
+    ADD_FAILURE() << "a missing warm-start checkpoint was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.pt"), std::string::npos) << e.what();
+  }
 }

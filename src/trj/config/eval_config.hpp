@@ -20,6 +20,9 @@ struct EvalConfig {
   int preview_frames = 6;
   int preview_size = 256;
   bool wks_cache = true;
+  /// Ablation: also run each TRJ checkpoint with its residual off (J = J^P), as
+  /// an extra row "<name> (J^P only)": what the residual adds over its own posing network.
+  bool posing_only = false;
   void visit(ConfigVisitor& v);
 };
 

@@ -36,6 +36,8 @@ void TrainConfig::visit(ConfigVisitor& v) {
   v.field("checkpoint_every", checkpoint_every, "steps between checkpoints", Range{1, 1e12});
   v.field("log_every", log_every, "steps between metrics-log lines", Range{1, 1e12});
   v.field("wks_cache", wks_cache, "cache WKS on disk");
+  v.field("freeze", freeze, "parameter-name prefixes kept fixed");
+  v.field("init_from", init_from, "checkpoint whose matching parameters initialise the model (warm start)");
   if (v.reading() && data.dataset.empty())
     throw InputError(v.origin(), "key 'data.dataset' is required (a folder written by trj make-dataset)");
 }

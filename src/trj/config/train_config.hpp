@@ -23,7 +23,7 @@ struct OptimConfig {
   double weight_decay = 0;
   std::string schedule = "plateau";     ///< "plateau" (release: ReduceLROnPlateau) or "constant"
   double plateau_factor = 0.7;
-  int plateau_patience = 2;             ///< epochs without improvement before the lr drops
+  int plateau_patience = 2;             ///< epochs without improvement (of the mean vertex loss) before the lr drops
   double min_lr = 1e-6;
   double grad_clip = 0;                 ///< max gradient norm, 0 = off
   void visit(ConfigVisitor& v);
@@ -47,6 +47,14 @@ struct TrainConfig {
   int64_t checkpoint_every = 200;       ///< steps between "latest" checkpoints (also at every epoch end)
   int64_t log_every = 1;                ///< steps between metrics-log lines
   bool wks_cache = true;                ///< cache WKS on disk (io/feature_cache.hpp)
+  /// Warm start: a checkpoint whose parameters initialise every parameter of this
+  /// model with the same name and shape (release: TRJ's posing network and face
+  /// features start from a trained NJF(M_t), its `primary.preload`). Empty: none.
+  /// Not used when resuming (the run's own checkpoint then holds everything).
+  std::string init_from;
+  /// Parameter-name prefixes kept fixed (not optimised), e.g. ["posing.", "face_mlp."]
+  /// to train TRJ's residual on top of a warm-started posing network. Empty: none.
+  std::vector<std::string> freeze;
   void visit(ConfigVisitor& v);
 };
 

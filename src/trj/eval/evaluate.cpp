@@ -54,10 +54,21 @@ EvalResult evaluate(const EvalConfig& cfg, bool progress) {
   std::map<std::string, std::vector<AnimatedMesh>> previews;
   const int previewEvery = 2;
 
+  // Runs: every checkpoint, and with posing_only every TRJ checkpoint once more
+  // without its residual.
+  std::vector<std::pair<size_t, bool>> runs;  // (checkpoint, residual on)
   for (size_t m = 0; m < cfg.checkpoints.size(); ++m) {
+    runs.push_back({m, true});
+    if (cfg.posing_only && loadCheckpoint(cfg.checkpoints[m]).config.model.method == "trj") runs.push_back({m, false});
+  }
+  for (const auto& [m, residualOn] : runs) {
     LoadedCheckpoint ck = loadCheckpoint(cfg.checkpoints[m]);
     const ModelConfig& mc = ck.config.model;
     std::string name = cfg.names.empty() ? methodDisplayName(mc.method) : cfg.names[m];
+    if (!residualOn) {
+      name += " (J^P only)";
+      ck.model->setResidualEnabled(false);
+    }
     PreparedData data = prepareSequences(dataset, indices, mc, cfg.wks_cache, false, progress);
     if (data.poseDim != ck.poseDim)
       throw InputError(cfg.checkpoints[m], "checkpoint expects " + std::to_string(ck.poseDim) +

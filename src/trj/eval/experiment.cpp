@@ -2,8 +2,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <map>
+#include <set>
 
 #include "trj/config/train_config.hpp"
 #include "trj/core/atomic_file.hpp"
@@ -24,11 +27,44 @@ void ExperimentConfig::visit(ConfigVisitor& v) {
   v.field("train_set", train_set, "overrides applied to every train config (key=value)");
   v.field("per_category", per_category, "train one model per method and category");
   v.field("categories", categories, "categories (empty: all)");
+  v.field("warm_start", warm_start, "warm starts 'run=source' by train config stem");
   v.field("preview", preview, "render contact sheets in the evaluation");
   if (v.reading()) {
     if (dataset_config.empty()) throw InputError(v.origin(), "key 'dataset_config' is required");
     if (train_configs.empty()) throw InputError(v.origin(), "key 'train_configs' needs at least one train config");
+    warmStartSources(*this, v.origin());  // validates
   }
+}
+
+std::map<std::string, std::string> warmStartSources(const ExperimentConfig& cfg, const std::string& origin) {
+  std::set<std::string> stems;
+  for (const auto& tc : cfg.train_configs) {
+    std::string stem = fs::path(tc).stem().string();
+    if (!stems.insert(stem).second)
+      throw InputError(origin, "key 'train_configs': two configs share the name '" + stem + "' (run folders are named by it)");
+  }
+  std::map<std::string, std::string> sources;
+  for (const auto& entry : cfg.warm_start) {
+    auto eq = entry.find('=');
+    std::string run = eq == std::string::npos ? "" : entry.substr(0, eq);
+    std::string source = eq == std::string::npos ? "" : entry.substr(eq + 1);
+    if (run.empty() || source.empty())
+      throw InputError(origin, "key 'warm_start': '" + entry + "' is not 'run=source'");
+    for (const auto& name : {run, source})
+      if (!stems.count(name))
+        throw InputError(origin, "key 'warm_start': '" + name + "' names no train config (runs are named by their config's file stem)");
+    if (run == source) throw InputError(origin, "key 'warm_start': '" + entry + "' starts a run from itself");
+    if (!sources.emplace(run, source).second) throw InputError(origin, "key 'warm_start': run '" + run + "' has two sources");
+  }
+  // No cycles: following sources from any run must end.
+  for (const auto& [run, _] : sources) {
+    std::string at = run;
+    for (size_t hops = 0; sources.count(at); ++hops) {
+      if (hops > sources.size()) throw InputError(origin, "key 'warm_start': the warm starts form a cycle through '" + run + "'");
+      at = sources.at(at);
+    }
+  }
+  return sources;
 }
 
 namespace {
@@ -76,16 +112,36 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
   // 2. Training: every method (x every category).
   std::vector<std::string> groups = cfg.per_category ? categories : std::vector<std::string>{""};
   std::map<std::string, std::vector<std::string>> checkpointsByGroup;
-  for (const auto& group : groups) {
+  // Training order: every warm-start source before the runs that start from it;
+  // otherwise the configs' order (which is also the table's row order).
+  const std::map<std::string, std::string> sources = warmStartSources(cfg, origin);
+  std::vector<std::string> trainOrder;
+  while (trainOrder.size() < cfg.train_configs.size()) {
     for (const auto& tc : cfg.train_configs) {
+      std::string stem = fs::path(tc).stem().string();
+      bool queued = std::count(trainOrder.begin(), trainOrder.end(), tc) > 0;
+      bool ready = !sources.count(stem) ||
+                   std::any_of(trainOrder.begin(), trainOrder.end(), [&](const std::string& t) {
+                     return fs::path(t).stem().string() == sources.at(stem);
+                   });
+      if (!queued && ready) trainOrder.push_back(tc);
+    }
+  }
+  for (const auto& group : groups) {
+    std::map<std::string, std::string> checkpointOf, markerOf;  // by config stem, this group
+    for (const auto& tc : trainOrder) {
+      const std::string stem = fs::path(tc).stem().string();
       std::vector<std::string> overrides = cfg.train_set;
       overrides.push_back("data.dataset=" + nlohmann::json((out / "data").string()).dump());
       if (!group.empty()) overrides.push_back("data.categories=" + nlohmann::json(std::vector<std::string>{group}).dump());
       else if (!cfg.categories.empty()) overrides.push_back("data.categories=" + nlohmann::json(cfg.categories).dump());
+      if (sources.count(stem)) overrides.push_back("init_from=" + nlohmann::json(checkpointOf.at(sources.at(stem))).dump());
       TrainConfig tcfg = loadTrainConfig(tc, overrides);
-      std::string name = fs::path(tc).stem().string() + (group.empty() ? "" : "-" + group);
+      std::string name = stem + (group.empty() ? "" : "-" + group);
       fs::path run = out / name;
       nlohmann::json tsettings = {{"config", configToJson(tcfg)}, {"dataset", dsettings}};
+      // A warm-started run is stale when its source was trained again.
+      if (sources.count(stem)) tsettings["init_from"] = nlohmann::json::parse(readFile(markerOf.at(sources.at(stem))));
       fs::path marker = run / "done.json";
       std::string checkpoint = (run / "checkpoints" / "best.pt").string();
       if (done(marker, tsettings)) {
@@ -109,6 +165,11 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
         spdlog::info("train {}: {} steps in {:.0f} s, mean vertex loss {:.3g} -> {:.3g}", name, r.steps, r.seconds,
                      r.firstEpochVertexLoss, r.lastEpochVertexLoss);
       }
+      checkpointOf[stem] = checkpoint;
+      markerOf[stem] = marker.string();
+    }
+    for (const auto& tc : cfg.train_configs) {  // the rows in the configs' order
+      const std::string& checkpoint = checkpointOf.at(fs::path(tc).stem().string());
       checkpointsByGroup[group].push_back(checkpoint);
       result.checkpoints.push_back(checkpoint);
     }

@@ -9,6 +9,7 @@
 // <out>/results/               metrics.md, metrics.csv, drift.*, preview/ (trj eval)
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,11 @@ struct ExperimentConfig {
   std::vector<std::string> train_configs;   ///< one train config file per method
   std::vector<std::string> train_set;       ///< overrides applied to every train config
   bool per_category = false;                ///< one model per method and category
+  /// Warm starts, each "run=source" with both named by their train config's file
+  /// stem: the run's model starts from the source run's best checkpoint of the same
+  /// group (category), which is trained first (train.init_from, release: TRJ's
+  /// posing network starts from a trained NJF(M_t)).
+  std::vector<std::string> warm_start;
   std::vector<std::string> categories;      ///< empty: every category of the dataset
   bool preview = true;
   void visit(ConfigVisitor& v);
@@ -35,6 +41,11 @@ struct ExperimentResult {
   std::vector<std::string> skipped;   ///< steps skipped because they were done
   double seconds = 0;
 };
+
+/// The warm starts of `config` as run -> source (config stems). Throws InputError
+/// naming `origin` for a malformed entry, an unknown name, two configs with one
+/// stem, a run with two sources or a cycle.
+std::map<std::string, std::string> warmStartSources(const ExperimentConfig& config, const std::string& origin);
 
 /// Runs or resumes the experiment. Relative paths inside `config` are relative to
 /// the current directory. Throws what make-dataset, train and eval throw.

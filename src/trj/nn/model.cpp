@@ -107,7 +107,7 @@ WindowOutput TrjModelImpl::forwardWindow(const MeshFeatures& mesh, const torch::
   torch::Tensor JP = posingJacobians(mesh, poses);  // (W, F, 9)
   out.posing = JP;
   torch::Tensor J = JP;
-  if (config_.method == "trj") {
+  if (config_.method == "trj" && residualEnabled_) {
     const auto& a = config_.attention;
     torch::Tensor times = torch::arange(W, torch::kFloat) * float(dt);
     torch::Tensor seqP = JP.transpose(0, 1);  // (F, W, 9)

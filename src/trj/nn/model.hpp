@@ -55,6 +55,11 @@ class TrjModelImpl : public torch::nn::Module {
   int64_t poseDim() const { return poseDim_; }
   bool usesJacobians() const { return config_.method != "vertex_ode"; }
 
+  /// Ablation (trj only): with the residual off, forwardWindow returns J = J^P and
+  /// its solve, the posing network of a TRJ model on its own. On by default.
+  void setResidualEnabled(bool enabled) { residualEnabled_ = enabled; }
+  bool residualEnabled() const { return residualEnabled_; }
+
  private:
   torch::Tensor faceFeatures(const MeshFeatures& mesh);                 // (F, face_out + E)
   torch::Tensor posingJacobians(const MeshFeatures& mesh, const torch::Tensor& poses);  // (W, F, 9)
@@ -62,6 +67,7 @@ class TrjModelImpl : public torch::nn::Module {
 
   ModelConfig config_;
   int64_t poseDim_;
+  bool residualEnabled_ = true;
   Mlp jacFC_{nullptr}, faceMlp_{nullptr}, posing_{nullptr}, residualNet_{nullptr};
   SplitInput posingIn_, residualIn_, vertexIn_;
   JacobianEncoder encP_{nullptr}, encR_{nullptr};

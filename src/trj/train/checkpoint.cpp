@@ -82,4 +82,25 @@ LoadedCheckpoint loadCheckpoint(const std::string& path,
   return c;
 }
 
+std::vector<std::string> warmStart(TrjModel& model, const std::string& path) {
+  LoadedCheckpoint source = loadCheckpoint(path);
+  torch::NoGradGuard noGrad;
+  std::vector<std::string> copied;
+  auto copy = [&](const torch::OrderedDict<std::string, torch::Tensor>& from,
+                  torch::OrderedDict<std::string, torch::Tensor> to) {
+    for (const auto& item : from) {
+      torch::Tensor* target = to.find(item.key());
+      if (!target || target->sizes() != item.value().sizes()) continue;
+      target->copy_(item.value());
+      copied.push_back(item.key());
+    }
+  };
+  copy(source.model->named_parameters(), model->named_parameters());
+  copy(source.model->named_buffers(), model->named_buffers());
+  if (copied.empty())
+    throw InputError(path, "warm start: no parameter of this checkpoint (method '" + source.config.model.method +
+                               "') matches the model being trained in name and shape");
+  return copied;
+}
+
 }  // namespace trj

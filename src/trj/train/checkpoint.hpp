@@ -33,4 +33,9 @@ struct LoadedCheckpoint {
 LoadedCheckpoint loadCheckpoint(const std::string& path,
                                 const std::function<torch::optim::Optimizer*(TrjModel&)>& makeOptimizer = {});
 
+/// Warm start: copies every parameter and buffer of the checkpoint at `path` into
+/// `model` where the name and shape match; returns the names copied. Throws
+/// InputError naming the file when it cannot be read or when nothing matches.
+std::vector<std::string> warmStart(TrjModel& model, const std::string& path);
+
 }  // namespace trj

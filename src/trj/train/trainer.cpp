@@ -115,8 +115,26 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
   // Model and optimizer.
   torch::manual_seed(uint64_t(cfg.seed));
   TrjModel model(mc, data.poseDim);
+  if (!cfg.init_from.empty() && !resuming) {
+    std::vector<std::string> copied = warmStart(model, cfg.init_from);
+    spdlog::info("warm start: {} tensors (of {} parameters and buffers) from {}", copied.size(),
+                 model->named_parameters().size() + model->named_buffers().size(),
+                 cfg.init_from);
+  }
   model->train();
-  torch::optim::Adam optimizer(model->parameters(),
+  std::vector<torch::Tensor> trained;
+  std::vector<bool> prefixUsed(cfg.freeze.size(), false);
+  for (auto& item : model->named_parameters()) {
+    bool frozen = false;
+    for (size_t i = 0; i < cfg.freeze.size(); ++i)
+      if (item.key().rfind(cfg.freeze[i], 0) == 0) frozen = prefixUsed[i] = true;
+    item.value().set_requires_grad(!frozen);
+    if (!frozen) trained.push_back(item.value());
+  }
+  for (size_t i = 0; i < cfg.freeze.size(); ++i)
+    if (!prefixUsed[i]) throw InputError("train config", "key 'freeze': no parameter name starts with '" + cfg.freeze[i] + "'");
+  if (trained.empty()) throw InputError("train config", "key 'freeze' leaves no parameter to train");
+  torch::optim::Adam optimizer(trained,
                                torch::optim::AdamOptions(cfg.optim.lr).weight_decay(cfg.optim.weight_decay));
 
   // What inference needs to know about the training data: frame rate, the bodies'
@@ -298,9 +316,12 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
       if (epoch == 0 || result.firstEpochVertexLoss == 0) result.firstEpochVertexLoss = meanVertex;
       result.lastEpochVertexLoss = meanVertex;
       spdlog::debug("epoch {}: mean loss {:.4g}, vertex {:.4g}", epoch + 1, meanTotal, meanVertex);
+      // The schedule and best.pt follow the epoch's mean vertex loss, as the
+      // release's ReduceLROnPlateau does: L_beta (a handful of subjects, noisy and
+      // larger than the rest) must not decide when posing's learning rate drops.
       if (cfg.optim.schedule == "plateau") {
-        if (meanTotal < plateauBest) {
-          plateauBest = meanTotal;
+        if (meanVertex < plateauBest) {
+          plateauBest = meanVertex;
           plateauBad = 0;
         } else if (++plateauBad > cfg.optim.plateau_patience) {
           setLr(optimizer, std::max(cfg.optim.min_lr, currentLr(optimizer) * cfg.optim.plateau_factor));
@@ -312,8 +333,8 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
       epochVertex = epochTotal = 0;
       epochWindows = 0;
       result.epochs = epoch;
-      bool improved = meanTotal < bestLoss;
-      if (improved) bestLoss = meanTotal;
+      bool improved = meanVertex < bestLoss;
+      if (improved) bestLoss = meanVertex;
       checkpoint(latest);
       if (improved) checkpoint(best);
       if (cfg.early_stop_vertex_loss > 0 && meanVertex < cfg.early_stop_vertex_loss) {

@@ -1,0 +1,75 @@
+// trj experiment end to end on a tiny dataset: the table, the warm start, and
+// re-running skipping what is done and redoing what changed.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+
+#include "support/meshes.hpp"
+#include "trj/eval/experiment.hpp"
+#include "trj/nn/runtime.hpp"
+#include "trj/train/checkpoint.hpp"
+
+using namespace trj;
+using namespace trj::test;
+namespace fs = std::filesystem;
+
+namespace {
+void writeJson(const fs::path& path, const nlohmann::json& j) { std::ofstream(path) << j.dump(2); }
+
+nlohmann::json trainConfig(const std::string& method, int steps) {
+  return {{"data", {{"dataset", "replaced by the experiment"}}},
+          {"model",
+           {{"method", method},
+            {"window", 16},
+            {"posing_hidden", {32}},
+            {"residual_hidden", {16}},
+            {"vertex_ode_hidden", {16}},
+            {"features", {{"face_mlp", {16}}, {"face_out", 8}, {"wks_eigenpairs", 12}, {"wks_energies", 8}}}}},
+          {"max_steps", steps},
+          {"wks_cache", false}};
+}
+
+bool contains(const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); }
+}  // namespace
+
+TEST(Experiment, TrainsSourcesFirstWritesTheTableAndSkipsWhatIsDone) {
+  setThreadCount(1);
+  auto dir = tempDir("experiment");
+  writeJson(dir / "data.json", {{"source", "builtin"},
+                                {"builtin",
+                                 {{"faces", 500}, {"train_subjects", 1}, {"test_subjects", 1}, {"frames", 24},
+                                  {"categories", {"walk"}}}}});
+  writeJson(dir / "trj.json", trainConfig("trj", 3));
+  writeJson(dir / "njf.json", trainConfig("njf", 3));
+  ExperimentConfig c;
+  c.out = (dir / "out").string();
+  c.dataset_config = (dir / "data.json").string();
+  // TRJ is listed first but starts from NJF, so NJF trains first.
+  c.train_configs = {(dir / "trj.json").string(), (dir / "njf.json").string()};
+  c.warm_start = {"trj=njf"};
+  c.preview = false;
+
+  ExperimentResult first = runExperiment(c, "test", /*progress=*/false);
+  EXPECT_TRUE(first.skipped.empty());
+  ASSERT_EQ(first.eval.results.size(), 2u);
+  EXPECT_EQ(first.eval.results[0].method, "TRJ");  // rows in the configs' order
+  EXPECT_EQ(first.eval.results[1].method, "NJF(M_t)");
+  EXPECT_TRUE(fs::exists(dir / "out" / "results" / "metrics.md"));
+  LoadedCheckpoint trj = loadCheckpoint((dir / "out" / "trj" / "checkpoints" / "best.pt").string());
+  EXPECT_EQ(trj.config.init_from, (dir / "out" / "njf" / "checkpoints" / "best.pt").string());
+
+  // Nothing changed: everything is skipped and the table is the same.
+  ExperimentResult second = runExperiment(c, "test", false);
+  EXPECT_TRUE(contains(second.skipped, "dataset"));
+  EXPECT_TRUE(contains(second.skipped, "train trj"));
+  EXPECT_TRUE(contains(second.skipped, "train njf"));
+  EXPECT_EQ(second.eval.markdown, first.eval.markdown);
+
+  // NJF's config changes: NJF trains again, and so does TRJ, which starts from it.
+  writeJson(dir / "njf.json", trainConfig("njf", 4));
+  ExperimentResult third = runExperiment(c, "test", false);
+  EXPECT_TRUE(contains(third.skipped, "dataset"));
+  EXPECT_FALSE(contains(third.skipped, "train njf"));
+  EXPECT_FALSE(contains(third.skipped, "train trj"));
+}
