@@ -34,6 +34,9 @@ TEST(CliTrain, ConfigErrorsNameTheKeyAndExit2) {
             "key 'model.window': value 0 is out of range");
   expectBad(writeConfig(dir, "choice.json", R"({"data": {"dataset": "x"}, "model": {"method": "tjr"}})"),
             "did you mean 'trj'?");
+  expectBad(writeConfig(dir, "freeze.json", R"({"data": {"dataset": "x"}, "freeze": ["posing"]})"),
+            "freeze.json: key 'freeze' would keep parameters at their random initialisation");
+  expectBad(writeConfig(dir, "warm.json", R"({"data": {"dataset": "x"}, "init_from": "/no/such.pt"})"), "/no/such.pt");
   expectBad((dir / "nonexistent.json").string(), "nonexistent.json: no such file");
   expectBad(writeConfig(dir, "syntax.json", "{\"data\": {\"dataset\": \"x\"},, }"), "syntax.json:1:");
   expectBad(writeConfig(dir, "ok.json", R"({"data": {"dataset": "x"}})"), "unknown key 'optim.nope'", "--set optim.nope=1");

@@ -116,7 +116,7 @@ TEST(Model, NoGradInferenceMatchesTheGraphForward) {
   torch::Tensor poses = torch::randn({8, 6}), betas = torch::randn({16});
   SequenceState s1 = model->startSequence(f.features), s2 = model->startSequence(f.features);
   torch::Tensor a = model->forwardWindow(f.features, poses, betas, 1.0 / 30, s1).X;
-  torch::NoGradGuard g;  // takes the chunked path
+  torch::NoGradGuard g;  // no graph: the inference path
   torch::Tensor b = model->forwardWindow(f.features, poses, betas, 1.0 / 30, s2).X;
   EXPECT_TRUE(torch::allclose(a, b, 1e-5, 1e-6));
 }
@@ -135,4 +135,24 @@ TEST(Model, ResidualSwitchedOffLeavesThePosingJacobians) {
   EXPECT_TRUE(torch::allclose(posing.J, full.posing));   // J = J^P
   EXPECT_TRUE(torch::allclose(posing.J, full.J - full.residual, 1e-5, 1e-6));
   EXPECT_FALSE(torch::allclose(posing.J, full.J));       // the residual did something
+}
+
+TEST(Model, FaceChunkedEncodersAtInferenceMatchTheGraphForward) {
+  // More faces than one inference chunk of the attention encoders (2,048) and more
+  // rows than one chunk of the per-frame MLPs (32,768 = 6 frames here); two
+  // windows so that A^R reads a carried window too.
+  ModelConfig config = smallConfig("trj");
+  Mesh mesh = icosphere(4);  // 5,120 faces
+  MeshFeatures features = buildMeshFeatures(mesh, config, /*useCache=*/false);
+  torch::manual_seed(6);
+  TrjModel model(config, 6);
+  model->eval();
+  torch::Tensor poses = torch::randn({8, 6}), betas = torch::randn({16});
+  SequenceState s1 = model->startSequence(features), s2 = model->startSequence(features);
+  model->forwardWindow(features, poses, betas, 1.0 / 30, s1);
+  torch::Tensor a = model->forwardWindow(features, poses, betas, 1.0 / 30, s1).J;
+  torch::NoGradGuard g;
+  model->forwardWindow(features, poses, betas, 1.0 / 30, s2);
+  torch::Tensor b = model->forwardWindow(features, poses, betas, 1.0 / 30, s2).J;
+  EXPECT_TRUE(torch::allclose(a, b, 1e-5, 1e-6));
 }

@@ -38,6 +38,9 @@ void TrainConfig::visit(ConfigVisitor& v) {
   v.field("wks_cache", wks_cache, "cache WKS on disk");
   v.field("freeze", freeze, "parameter-name prefixes kept fixed");
   v.field("init_from", init_from, "checkpoint whose matching parameters initialise the model (warm start)");
+  if (v.reading() && !freeze.empty() && init_from.empty())
+    throw InputError(v.origin(), "key 'freeze' would keep parameters at their random initialisation: set 'init_from' "
+                                 "to the checkpoint they come from (or --set freeze=[])");
   if (v.reading() && data.dataset.empty())
     throw InputError(v.origin(), "key 'data.dataset' is required (a folder written by trj make-dataset)");
 }

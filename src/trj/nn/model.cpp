@@ -11,9 +11,24 @@ std::vector<int64_t> widths(int64_t in, const std::vector<int>& hidden, int64_t 
   w.push_back(out);
   return w;
 }
-// Frames per chunk of the per-frame MLPs when no graph is kept (inference): the
-// (frames, faces, 512) activations of a whole window would not fit a laptop.
-constexpr int64_t kInferenceChunk = 4;
+// Rows (frames x faces) per chunk of the per-frame MLPs when no graph is kept
+// (inference): the (32 frames, 13,776 faces, 512) activations of a whole window
+// would take 900 MB; 32,768 rows of 512 floats take 64 MB.
+constexpr int64_t kInferenceRows = 32768;
+int64_t framesPerChunk(int64_t elements) { return std::max<int64_t>(1, kInferenceRows / std::max<int64_t>(1, elements)); }
+// Faces per chunk of the attention encoders at inference: their keys and values
+// are (faces, frames, heads x head_dim), 113 MB each on a 13,776-face mesh.
+constexpr int64_t kInferenceFaceChunk = 2048;
+
+// f(x) on the whole of `x` while a graph is kept, else on slices of `chunk` along
+// dimension `dim`, concatenated: the same values with a fraction of the memory.
+template <typename Fn>
+torch::Tensor chunked(const torch::Tensor& x, int64_t dim, int64_t chunk, const Fn& f) {
+  if (torch::GradMode::is_enabled() || x.size(dim) <= chunk) return f(x);
+  std::vector<torch::Tensor> parts;
+  for (int64_t s = 0; s < x.size(dim); s += chunk) parts.push_back(f(x.narrow(dim, s, std::min(chunk, x.size(dim) - s))));
+  return torch::cat(parts, dim);
+}
 }  // namespace
 
 void SequenceState::detach() {
@@ -74,14 +89,9 @@ torch::Tensor TrjModelImpl::posingJacobians(const MeshFeatures& mesh, const torc
   torch::Tensor faceTerm = posingIn_.part(0, jacFC_->forward(mesh.J0)) +
                            posingIn_.part(1, faceFeatures(mesh)) + posingIn_.bias();   // (F, h)
   torch::Tensor poseTerm = posingIn_.part(2, poses);                                     // (W, h)
-  auto run = [&](const torch::Tensor& p) {
+  return chunked(poseTerm, 0, framesPerChunk(mesh.numFaces()), [&](const torch::Tensor& p) {
     return mesh.J0 + posing_->forwardFromFirst(faceTerm.unsqueeze(0) + p.unsqueeze(1));  // J^P = J0 + Delta
-  };
-  if (torch::GradMode::is_enabled() || poses.size(0) <= kInferenceChunk) return run(poseTerm);
-  std::vector<torch::Tensor> parts;
-  for (int64_t s = 0; s < poses.size(0); s += kInferenceChunk)
-    parts.push_back(run(poseTerm.narrow(0, s, std::min(kInferenceChunk, poses.size(0) - s))));
-  return torch::cat(parts, 0);
+  });
 }
 
 WindowOutput TrjModelImpl::forwardWindow(const MeshFeatures& mesh, const torch::Tensor& poses,
@@ -94,7 +104,9 @@ WindowOutput TrjModelImpl::forwardWindow(const MeshFeatures& mesh, const torch::
                                vertexIn_.part(1, mesh.vertexWks) +
                                vertexIn_.part(2, betaFC_->forward(betas)) + vertexIn_.bias();  // (V, h)
     torch::Tensor frameTerm = vertexIn_.part(3, poses) + vertexIn_.part(4, tfeat);              // (W, h)
-    torch::Tensor velocity = vertexNet_->forwardFromFirst(vertexTerm.unsqueeze(0) + frameTerm.unsqueeze(1));  // (W, V, 3)
+    torch::Tensor velocity = chunked(frameTerm, 0, framesPerChunk(vertexTerm.size(0)), [&](const torch::Tensor& f) {
+      return vertexNet_->forwardFromFirst(vertexTerm.unsqueeze(0) + f.unsqueeze(1));
+    });  // (W, V, 3)
     // Euler: X_k = X_0 + dt * sum_{j<k} v_j.
     torch::Tensor steps = torch::cumsum(velocity, 0) - velocity;
     torch::Tensor X = state.position.unsqueeze(0) + float(dt) * steps;
@@ -114,16 +126,18 @@ WindowOutput TrjModelImpl::forwardWindow(const MeshFeatures& mesh, const torch::
     torch::Tensor seqR = state.previous.defined() ? state.previous
                                                   : mesh.J0.unsqueeze(1).expand({mesh.numFaces(), W, 9});
     torch::Tensor timesR = torch::arange(seqR.size(1), torch::kFloat) * float(dt);
-    torch::Tensor EP = encP_->forward(seqP, times);
-    torch::Tensor ER = (a.shared ? encP_ : encR_)->forward(seqR, timesR);
+    JacobianEncoder& encR = a.shared ? encP_ : encR_;
+    torch::Tensor EP = chunked(seqP, 0, kInferenceFaceChunk, [&](const torch::Tensor& x) { return encP_->forward(x, times); });
+    torch::Tensor ER = chunked(seqR, 0, kInferenceFaceChunk, [&](const torch::Tensor& x) { return encR->forward(x, timesR); });
     if (a.detach) EP = EP.detach(), ER = ER.detach();
     // f_R's first layer: the per-face-and-window part once per window, t per frame.
     torch::Tensor windowTerm = residualIn_.part(0, jacFC_->forward(mesh.J0)) +
                                residualIn_.part(1, jacFC_->forward(EP)) +
                                residualIn_.part(2, jacFC_->forward(ER)) +
                                residualIn_.part(3, betaFC_->forward(betas)) + residualIn_.bias();  // (F, h)
-    torch::Tensor rate = residualNet_->forwardFromFirst(windowTerm.unsqueeze(0) +
-                                                        residualIn_.part(4, tfeat).unsqueeze(1));  // (W, F, 9)
+    torch::Tensor rate = chunked(residualIn_.part(4, tfeat), 0, framesPerChunk(mesh.numFaces()), [&](const torch::Tensor& t) {
+      return residualNet_->forwardFromFirst(windowTerm.unsqueeze(0) + t.unsqueeze(1));
+    });  // (W, F, 9)
     // Euler (paper eq. 7): J^R_k = J^R_0 + dt * sum_{j<k} f_R(t_j); J^R at a sequence's start is 0.
     torch::Tensor JR = state.residual.unsqueeze(0) + float(dt) * (torch::cumsum(rate, 0) - rate);
     state.residual = state.residual + float(dt) * rate.sum(0);

@@ -97,6 +97,9 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
     fs::remove(metricsPath, ec);
   }
 
+  if (!cfg.init_from.empty() && !resuming && !fs::is_regular_file(cfg.init_from, ec))
+    throw InputError(cfg.init_from, "no such checkpoint (key 'init_from')");
+
   // Data.
   Dataset dataset = openDataset(cfg.data.dataset);
   std::vector<int> indices;
