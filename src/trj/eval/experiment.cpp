@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -18,6 +17,11 @@
 namespace fs = std::filesystem;
 
 namespace trj {
+
+namespace {
+// Runs are named by their train config's file stem.
+std::string stemOf(const std::string& path) { return fs::path(path).stem().string(); }
+}  // namespace
 
 void ExperimentConfig::visit(ConfigVisitor& v) {
   v.field("out", out, "experiment folder");
@@ -39,7 +43,7 @@ void ExperimentConfig::visit(ConfigVisitor& v) {
 std::map<std::string, std::string> warmStartSources(const ExperimentConfig& cfg, const std::string& origin) {
   std::set<std::string> stems;
   for (const auto& tc : cfg.train_configs) {
-    std::string stem = fs::path(tc).stem().string();
+    std::string stem = stemOf(tc);
     if (!stems.insert(stem).second)
       throw InputError(origin, "key 'train_configs': two configs share the name '" + stem + "' (run folders are named by it)");
   }
@@ -68,6 +72,25 @@ std::map<std::string, std::string> warmStartSources(const ExperimentConfig& cfg,
 }
 
 namespace {
+// The train configs in the order they train: every warm-start source before the
+// runs that start from it, otherwise in the given order (which is also the
+// table's row order). `sources` has no cycle (warmStartSources checks).
+std::vector<std::string> trainingOrder(const std::vector<std::string>& configs,
+                                       const std::map<std::string, std::string>& sources) {
+  std::vector<std::string> order;
+  std::set<std::string> trained;  // stems
+  while (order.size() < configs.size()) {
+    for (const auto& tc : configs) {
+      const std::string stem = stemOf(tc);
+      if (!trained.count(stem) && (!sources.count(stem) || trained.count(sources.at(stem)))) {
+        order.push_back(tc);
+        trained.insert(stem);
+      }
+    }
+  }
+  return order;
+}
+
 // A step is done when its marker holds the same settings.
 bool done(const fs::path& marker, const nlohmann::json& settings) {
   std::error_code ec;
@@ -112,25 +135,12 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
   // 2. Training: every method (x every category).
   std::vector<std::string> groups = cfg.per_category ? categories : std::vector<std::string>{""};
   std::map<std::string, std::vector<std::string>> checkpointsByGroup;
-  // Training order: every warm-start source before the runs that start from it;
-  // otherwise the configs' order (which is also the table's row order).
   const std::map<std::string, std::string> sources = warmStartSources(cfg, origin);
-  std::vector<std::string> trainOrder;
-  while (trainOrder.size() < cfg.train_configs.size()) {
-    for (const auto& tc : cfg.train_configs) {
-      std::string stem = fs::path(tc).stem().string();
-      bool queued = std::count(trainOrder.begin(), trainOrder.end(), tc) > 0;
-      bool ready = !sources.count(stem) ||
-                   std::any_of(trainOrder.begin(), trainOrder.end(), [&](const std::string& t) {
-                     return fs::path(t).stem().string() == sources.at(stem);
-                   });
-      if (!queued && ready) trainOrder.push_back(tc);
-    }
-  }
+  const std::vector<std::string> trainOrder = trainingOrder(cfg.train_configs, sources);
   for (const auto& group : groups) {
     std::map<std::string, std::string> checkpointOf, markerOf;  // by config stem, this group
     for (const auto& tc : trainOrder) {
-      const std::string stem = fs::path(tc).stem().string();
+      const std::string stem = stemOf(tc);
       std::vector<std::string> overrides = cfg.train_set;
       overrides.push_back("data.dataset=" + nlohmann::json((out / "data").string()).dump());
       if (!group.empty()) overrides.push_back("data.categories=" + nlohmann::json(std::vector<std::string>{group}).dump());
@@ -169,7 +179,7 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
       markerOf[stem] = marker.string();
     }
     for (const auto& tc : cfg.train_configs) {  // the rows in the configs' order
-      const std::string& checkpoint = checkpointOf.at(fs::path(tc).stem().string());
+      const std::string& checkpoint = checkpointOf.at(stemOf(tc));
       checkpointsByGroup[group].push_back(checkpoint);
       result.checkpoints.push_back(checkpoint);
     }

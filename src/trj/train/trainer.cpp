@@ -77,6 +77,25 @@ void truncateMetrics(const std::string& path, int64_t step) {
   writeFileAtomic(path, kept);
 }
 
+// The parameters to optimise: all but those whose name starts with a `freeze`
+// prefix, which stop requiring gradients. InputError for a prefix that matches
+// nothing or a model left with nothing to train.
+std::vector<torch::Tensor> trainableParameters(TrjModel& model, const std::vector<std::string>& freeze) {
+  std::vector<torch::Tensor> trained;
+  std::vector<bool> used(freeze.size(), false);
+  for (auto& item : model->named_parameters()) {
+    bool frozen = false;
+    for (size_t i = 0; i < freeze.size(); ++i)
+      if (item.key().rfind(freeze[i], 0) == 0) frozen = used[i] = true;
+    item.value().set_requires_grad(!frozen);
+    if (!frozen) trained.push_back(item.value());
+  }
+  for (size_t i = 0; i < freeze.size(); ++i)
+    if (!used[i]) throw InputError("train config", "key 'freeze': no parameter name starts with '" + freeze[i] + "'");
+  if (trained.empty()) throw InputError("train config", "key 'freeze' leaves no parameter to train");
+  return trained;
+}
+
 }  // namespace
 
 TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
@@ -125,19 +144,7 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
                  cfg.init_from);
   }
   model->train();
-  std::vector<torch::Tensor> trained;
-  std::vector<bool> prefixUsed(cfg.freeze.size(), false);
-  for (auto& item : model->named_parameters()) {
-    bool frozen = false;
-    for (size_t i = 0; i < cfg.freeze.size(); ++i)
-      if (item.key().rfind(cfg.freeze[i], 0) == 0) frozen = prefixUsed[i] = true;
-    item.value().set_requires_grad(!frozen);
-    if (!frozen) trained.push_back(item.value());
-  }
-  for (size_t i = 0; i < cfg.freeze.size(); ++i)
-    if (!prefixUsed[i]) throw InputError("train config", "key 'freeze': no parameter name starts with '" + cfg.freeze[i] + "'");
-  if (trained.empty()) throw InputError("train config", "key 'freeze' leaves no parameter to train");
-  torch::optim::Adam optimizer(trained,
+  torch::optim::Adam optimizer(trainableParameters(model, cfg.freeze),
                                torch::optim::AdamOptions(cfg.optim.lr).weight_decay(cfg.optim.weight_decay));
 
   // What inference needs to know about the training data: frame rate, the bodies'
