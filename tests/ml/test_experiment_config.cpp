@@ -56,3 +56,11 @@ TEST(ExperimentConfig, RefusesTwoTrainConfigsWithOneRunName) {
   j["train_configs"] = {"configs/a.json", "other/a.json"};
   EXPECT_NE(refusal(j).find("share the name 'a'"), std::string::npos) << refusal(j);
 }
+
+TEST(ExperimentConfig, RowNamesNeedOnePerTrainConfig) {
+  nlohmann::json j = base();
+  j["names"] = {"TRJ", "NJF"};
+  EXPECT_NE(refusal(j).find("key 'names' must have one name per train config"), std::string::npos) << refusal(j);
+  j["names"] = {"TRJ", "NJF", "NJF longer"};
+  EXPECT_EQ(refusal(j), "");
+}

@@ -28,6 +28,7 @@ void ExperimentConfig::visit(ConfigVisitor& v) {
   v.field("dataset_config", dataset_config, "make-dataset config file");
   v.field("dataset_set", dataset_set, "overrides of the dataset config (key=value)");
   v.field("train_configs", train_configs, "train config files, one per method");
+  v.field("names", names, "table row names, one per train config (default by method)");
   v.field("train_set", train_set, "overrides applied to every train config (key=value)");
   v.field("per_category", per_category, "train one model per method and category");
   v.field("categories", categories, "categories (empty: all)");
@@ -36,6 +37,8 @@ void ExperimentConfig::visit(ConfigVisitor& v) {
   if (v.reading()) {
     if (dataset_config.empty()) throw InputError(v.origin(), "key 'dataset_config' is required");
     if (train_configs.empty()) throw InputError(v.origin(), "key 'train_configs' needs at least one train config");
+    if (!names.empty() && names.size() != train_configs.size())
+      throw InputError(v.origin(), "key 'names' must have one name per train config");
     warmStartSources(*this, v.origin());  // validates
   }
 }
@@ -193,6 +196,7 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
     e.checkpoints = checkpointsByGroup[group];
     e.categories = group.empty() ? cfg.categories : std::vector<std::string>{group};
     e.out = (out / "results" / (group.empty() ? "all" : group)).string();
+    e.names = cfg.names;
     e.preview = cfg.preview;
     EvalResult r = evaluate(e, progress);
     all.insert(all.end(), r.results.begin(), r.results.end());

@@ -23,6 +23,7 @@ struct ExperimentConfig {
   std::string dataset_config;               ///< a make-dataset config file (its "out" is replaced)
   std::vector<std::string> dataset_set;     ///< --set style overrides of the dataset config
   std::vector<std::string> train_configs;   ///< one train config file per method
+  std::vector<std::string> names;           ///< table row names, one per train config; empty: by method
   std::vector<std::string> train_set;       ///< overrides applied to every train config
   bool per_category = false;                ///< one model per method and category
   /// Warm starts, each "run=source" with both named by their train config's file
