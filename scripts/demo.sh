@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The main job on built-in data, from a fresh machine: installs what is missing,
 # builds, then
-#   1. makes the demo dataset, trains TRJ, NJF(M_t) and VertexODE on each of its
-#      motions (jump, hop, dance), evaluates them on held-out body shapes and
-#      prints the table                                (trj experiment)
+#   1. makes the demo dataset, trains NJF(M_t), TRJ (NJF plus its residual),
+#      NJF(M_t) with TRJ's extra steps and VertexODE on each of its motions (jump,
+#      hop, dance), evaluates them on held-out body shapes and prints the table
+#                                                      (trj experiment)
 #   2. retargets the built-in dance onto an unseen built-in body and a non-humanoid
 #      pawn (and onto ../shared/data's human and cow when they are there), with
 #      the dance model and previews                    (trj retarget)
