@@ -21,7 +21,8 @@ std::string rowsText(const Vertices& X) { return std::to_string(X.rows()); }
 }  // namespace
 
 SequenceMetrics::SequenceMetrics(const Mesh& rest, int windowSize, double unitsToCm)
-    : F_(rest.F), window_(windowSize), toCm_(unitsToCm) {
+    : F_(rest.F), toCm_(unitsToCm) {
+  sums_.window = windowSize;
   const std::string where = "evaluation rest mesh";
   if (windowSize < 1)
     throw InputError("evaluation", "window size must be at least 1 (got " +
@@ -47,7 +48,7 @@ SequenceMetrics::SequenceMetrics(const Mesh& rest, int windowSize, double unitsT
 
 void SequenceMetrics::addFrame(const Vertices& predicted, const Vertices& groundTruth) {
   const Eigen::Index nv = G_.cols();
-  const std::string where = "evaluation frame " + std::to_string(frames_);
+  const std::string where = "evaluation frame " + std::to_string(sums_.frames);
   if (predicted.rows() != nv || groundTruth.rows() != nv)
     throw InputError(where, "the prediction has " + rowsText(predicted) +
                                 " vertices and the ground truth " + rowsText(groundTruth) +
@@ -62,10 +63,10 @@ void SequenceMetrics::addFrame(const Vertices& predicted, const Vertices& ground
   // L2-V: this frame's mean vertex distance (#V is fixed, so the mean of frame means
   // is the mean over vertices and frames).
   const double frameL2V = D.rowwise().norm().mean();
-  sumL2V_ += frameL2V;
+  sums_.l2v += frameL2V;
 
   // L2-J: G is linear, so J(P) - J(Q) = J(P - Q); translation is in G's kernel.
-  sumL2J_ += jacobians(G_, D).rowwise().norm().mean();
+  sums_.l2j += jacobians(G_, D).rowwise().norm().mean();
 
   // L2-N: atan2(|a x b|, a . b) is acos(clamp(a . b, -1, 1)) for unit a, b, without
   // acos's loss of precision near 0 and 180 degrees.
@@ -73,113 +74,86 @@ void SequenceMetrics::addFrame(const Vertices& predicted, const Vertices& ground
   for (Eigen::Index f = 0; f < NP.rows(); ++f) {
     const Eigen::Vector3d a = NP.row(f).transpose(), b = NQ.row(f).transpose();
     if (a.squaredNorm() == 0 || b.squaredNorm() == 0) {
-      ++degenerate_;
+      ++sums_.degenerate;
       continue;
     }
-    sumAngleDeg_ += std::atan2(a.cross(b).norm(), a.dot(b)) * kDegPerRad;
-    ++normalSamples_;
+    sums_.l2n += std::atan2(a.cross(b).norm(), a.dot(b)) * kDegPerRad;
+    ++sums_.normalSamples;
   }
 
   // Jitter: second time-difference at the previous frame, t-1 = frame - 1.
-  if (frames_ >= 2) {
-    sumJitterPred_ += (P - 2 * prevPred_[0] + prevPred_[1]).rowwise().norm().mean();
-    sumJitterGt_ += (Q - 2 * prevGt_[0] + prevGt_[1]).rowwise().norm().mean();
-    ++jitterSamples_;
+  if (sums_.frames >= 2) {
+    sums_.jitterPred += (P - 2 * prevPred_[0] + prevPred_[1]).rowwise().norm().mean();
+    sums_.jitterGt += (Q - 2 * prevGt_[0] + prevGt_[1]).rowwise().norm().mean();
+    ++sums_.jitterSamples;
   }
   prevPred_[1].swap(prevPred_[0]);
   prevPred_[0].swap(P);
   prevGt_[1].swap(prevGt_[0]);
   prevGt_[0].swap(Q);
 
-  const size_t k = size_t(frames_ / window_);
-  if (driftSum_.size() <= k) {
-    driftSum_.resize(k + 1, 0.0);
-    driftFrames_.resize(k + 1, 0);
-  }
-  driftSum_[k] += frameL2V;
-  ++driftFrames_[k];
-  ++frames_;
+  sums_.addDrift(size_t(sums_.frames / sums_.window), frameL2V, 1);
+  ++sums_.frames;
 }
 
-MetricValues SequenceMetrics::result() const {
-  MetricValues r;
-  r.frames = frames_;
-  r.windowSize = window_;
-  r.normalSamples = normalSamples_;
-  r.degenerateNormals = degenerate_;
-  r.jitterSamples = jitterSamples_;
-  if (frames_ > 0) {
-    r.l2v_cm = toCm_ * sumL2V_ / double(frames_);
-    r.l2j = sumL2J_ / double(frames_);
-  }
-  if (normalSamples_ > 0) r.l2n_deg = sumAngleDeg_ / double(normalSamples_);
-  if (jitterSamples_ > 0) {
-    r.jitterPred_cm = toCm_ * sumJitterPred_ / double(jitterSamples_);
-    r.jitterGt_cm = toCm_ * sumJitterGt_ / double(jitterSamples_);
-    if (r.jitterGt_cm > 0)
-      r.jitterRatio = r.jitterPred_cm / r.jitterGt_cm;
-    else if (r.jitterPred_cm == 0)
-      r.jitterRatio = 1.0;
-  }
-  r.driftFrames = driftFrames_;
-  r.drift_cm.resize(driftSum_.size());
-  for (size_t k = 0; k < driftSum_.size(); ++k)
-    r.drift_cm[k] = toCm_ * driftSum_[k] / double(driftFrames_[k]);
-  return r;
-}
+MetricValues SequenceMetrics::result() const { return sums_.values(toCm_); }
 
 void MetricsAggregator::add(const MetricValues& v) {
   if (v.frames <= 0) return;
   TRJ_ASSERT(v.drift_cm.size() == v.driftFrames.size(), "drift vectors of different lengths");
-  if (count_ > 0 && v.windowSize != window_)
+  if (count_ > 0 && v.windowSize != sums_.window)
     throw InputError("evaluation", "cannot pool metrics of different window sizes (" +
-                                       std::to_string(window_) + " and " +
+                                       std::to_string(sums_.window) + " and " +
                                        std::to_string(v.windowSize) + ")");
-  window_ = v.windowSize;
+  sums_.window = v.windowSize;
   ++count_;
-  frames_ += v.frames;
-  sumL2V_ += v.l2v_cm * double(v.frames);
-  sumL2J_ += v.l2j * double(v.frames);
-  sumL2N_ += v.l2n_deg * double(v.normalSamples);
-  normalSamples_ += v.normalSamples;
-  degenerate_ += v.degenerateNormals;
-  sumJitterPred_ += v.jitterPred_cm * double(v.jitterSamples);
-  sumJitterGt_ += v.jitterGt_cm * double(v.jitterSamples);
-  jitterSamples_ += v.jitterSamples;
-  if (driftSum_.size() < v.drift_cm.size()) {
-    driftSum_.resize(v.drift_cm.size(), 0.0);
-    driftFrames_.resize(v.drift_cm.size(), 0);
-  }
-  for (size_t k = 0; k < v.drift_cm.size(); ++k) {
-    driftSum_[k] += v.drift_cm[k] * double(v.driftFrames[k]);
-    driftFrames_[k] += v.driftFrames[k];
-  }
+  sums_.frames += v.frames;
+  sums_.l2v += v.l2v_cm * double(v.frames);
+  sums_.l2j += v.l2j * double(v.frames);
+  sums_.l2n += v.l2n_deg * double(v.normalSamples);
+  sums_.normalSamples += v.normalSamples;
+  sums_.degenerate += v.degenerateNormals;
+  sums_.jitterPred += v.jitterPred_cm * double(v.jitterSamples);
+  sums_.jitterGt += v.jitterGt_cm * double(v.jitterSamples);
+  sums_.jitterSamples += v.jitterSamples;
+  for (size_t k = 0; k < v.drift_cm.size(); ++k) sums_.addDrift(k, v.drift_cm[k] * double(v.driftFrames[k]), v.driftFrames[k]);
 }
 
-MetricValues MetricsAggregator::result() const {
-  MetricValues r;
-  r.frames = frames_;
-  r.windowSize = window_;
-  r.normalSamples = normalSamples_;
-  r.degenerateNormals = degenerate_;
-  r.jitterSamples = jitterSamples_;
-  if (frames_ > 0) {
-    r.l2v_cm = sumL2V_ / double(frames_);
-    r.l2j = sumL2J_ / double(frames_);
+MetricValues MetricsAggregator::result() const { return sums_.values(1.0); }
+
+void MetricSums::addDrift(size_t k, double sum, long count) {
+  if (drift.size() <= k) {
+    drift.resize(k + 1, 0.0);
+    driftFrames.resize(k + 1, 0);
   }
-  if (normalSamples_ > 0) r.l2n_deg = sumL2N_ / double(normalSamples_);
-  if (jitterSamples_ > 0) {
-    r.jitterPred_cm = sumJitterPred_ / double(jitterSamples_);
-    r.jitterGt_cm = sumJitterGt_ / double(jitterSamples_);
+  drift[k] += sum;
+  driftFrames[k] += count;
+}
+
+MetricValues MetricSums::values(double lengthScale) const {
+  MetricValues r;
+  r.frames = frames;
+  r.windowSize = window;
+  r.normalSamples = normalSamples;
+  r.degenerateNormals = degenerate;
+  r.jitterSamples = jitterSamples;
+  if (frames > 0) {
+    r.l2v_cm = lengthScale * l2v / double(frames);
+    r.l2j = l2j / double(frames);
+  }
+  if (normalSamples > 0) r.l2n_deg = l2n / double(normalSamples);
+  if (jitterSamples > 0) {
+    r.jitterPred_cm = lengthScale * jitterPred / double(jitterSamples);
+    r.jitterGt_cm = lengthScale * jitterGt / double(jitterSamples);
     if (r.jitterGt_cm > 0)
       r.jitterRatio = r.jitterPred_cm / r.jitterGt_cm;
     else if (r.jitterPred_cm == 0)
       r.jitterRatio = 1.0;
   }
-  r.driftFrames = driftFrames_;
-  r.drift_cm.resize(driftSum_.size());
-  for (size_t k = 0; k < driftSum_.size(); ++k)
-    r.drift_cm[k] = driftFrames_[k] > 0 ? driftSum_[k] / double(driftFrames_[k]) : 0.0;
+  r.driftFrames = driftFrames;
+  r.drift_cm.resize(drift.size());
+  for (size_t k = 0; k < drift.size(); ++k)
+    r.drift_cm[k] = driftFrames[k] > 0 ? lengthScale * drift[k] / double(driftFrames[k]) : 0.0;
   return r;
 }
 

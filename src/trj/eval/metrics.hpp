@@ -41,6 +41,23 @@ struct MetricValues {
   std::vector<long> driftFrames;
 };
 
+/// The running sums behind MetricValues, kept by SequenceMetrics (per frame) and
+/// MetricsAggregator (per sequence): each mean is a sum over its own count.
+struct MetricSums {
+  long frames = 0;
+  int window = 0;
+  double l2v = 0, l2j = 0, l2n = 0;   ///< over frames, frames and normal samples
+  long normalSamples = 0, degenerate = 0;
+  double jitterPred = 0, jitterGt = 0;  ///< over jitter samples
+  long jitterSamples = 0;
+  std::vector<double> drift;          ///< per window: sum of its frames' L2-V
+  std::vector<long> driftFrames;
+  /// Adds `sum` over `frames` frames to drift window k (growing the windows).
+  void addDrift(size_t k, double sum, long frames);
+  /// The means; lengths (L2-V, jitter, drift) multiplied by `lengthScale`.
+  MetricValues values(double lengthScale) const;
+};
+
 /// Streaming metrics of one predicted sequence against its ground truth. Feed frames
 /// in time order with addFrame(); result() may be called at any time. State is O(#V)
 /// (the last two centred frames of each mesh, for the second differences) plus one
@@ -64,7 +81,7 @@ class SequenceMetrics {
   void addFrame(const Vertices& predicted, const Vertices& groundTruth);
 
   /// Frames added so far.
-  long frames() const { return frames_; }
+  long frames() const { return sums_.frames; }
 
   /// The metrics of the frames added so far (all zero, no drift windows, no jitter
   /// ratio before the first frame).
@@ -73,16 +90,8 @@ class SequenceMetrics {
  private:
   Faces F_;
   Eigen::SparseMatrix<double> G_;
-  int window_;
   double toCm_;
-  long frames_ = 0;
-  // Sums in input units (converted in result()).
-  double sumL2V_ = 0, sumL2J_ = 0, sumAngleDeg_ = 0;
-  long normalSamples_ = 0, degenerate_ = 0;
-  double sumJitterPred_ = 0, sumJitterGt_ = 0;
-  long jitterSamples_ = 0;
-  std::vector<double> driftSum_;   // per window: sum over its frames of the frame's mean |x - x_gt|
-  std::vector<long> driftFrames_;
+  MetricSums sums_;  // in input units (converted in result()); L2-N in degrees
   Vertices prevPred_[2], prevGt_[2];  // [0]: frame t-1, [1]: frame t-2 (centred)
 };
 
@@ -106,14 +115,7 @@ class MetricsAggregator {
 
  private:
   int count_ = 0;
-  int window_ = 0;
-  long frames_ = 0;
-  double sumL2V_ = 0, sumL2J_ = 0, sumL2N_ = 0;
-  long normalSamples_ = 0, degenerate_ = 0;
-  double sumJitterPred_ = 0, sumJitterGt_ = 0;
-  long jitterSamples_ = 0;
-  std::vector<double> driftSum_;
-  std::vector<long> driftFrames_;
+  MetricSums sums_;  // in cm, each value weighted by its count
 };
 
 }  // namespace trj
