@@ -18,6 +18,7 @@
 
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
+#include "trj/io/little_endian.hpp"
 #include "trj/geometry/operators.hpp"
 
 namespace fs = std::filesystem;
@@ -36,28 +37,7 @@ constexpr int kTriangles = 4;
 constexpr uint64_t kMaxGlbBytes = 0xFFFFFFFFull;  // the header's length is a uint32
 constexpr size_t kCopyBlock = size_t(1) << 20;
 
-// Explicit little-endian byte order, so the files do not depend on the host.
-void storeU32(unsigned char* p, uint32_t u) {
-  for (int i = 0; i < 4; ++i) p[i] = static_cast<unsigned char>((u >> (8 * i)) & 255);
-}
-void storeU16(unsigned char* p, uint32_t u) {
-  p[0] = static_cast<unsigned char>(u & 255);
-  p[1] = static_cast<unsigned char>((u >> 8) & 255);
-}
-void storeF32(unsigned char* p, float f) {
-  uint32_t u;
-  std::memcpy(&u, &f, 4);
-  storeU32(p, u);
-}
-uint32_t loadU32(const unsigned char* p) {
-  return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
-}
-float loadF32(const unsigned char* p) {
-  uint32_t u = loadU32(p);
-  float f;
-  std::memcpy(&f, &u, 4);
-  return f;
-}
+using namespace little_endian;
 
 uint64_t pad4(uint64_t n) { return (n + 3) & ~uint64_t(3); }
 bool isFloat32(double v) { return std::isfinite(v) && std::fabs(v) <= double(FLT_MAX); }

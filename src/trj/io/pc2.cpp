@@ -13,6 +13,7 @@
 
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
+#include "trj/io/little_endian.hpp"
 
 namespace trj {
 
@@ -20,37 +21,7 @@ namespace {
 constexpr char kSignature[12] = {'P', 'O', 'I', 'N', 'T', 'C', 'A', 'C', 'H', 'E', '2', '\0'};
 constexpr size_t kHeaderBytes = 32;
 
-static_assert(sizeof(float) == 4, "PC2 needs 32-bit floats");
-
-// Explicit little-endian byte order, so the layout does not depend on the host.
-uint32_t getU32(const unsigned char* p) {
-  return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
-}
-int32_t getI32(const unsigned char* p) {
-  uint32_t u = getU32(p);
-  int32_t v;
-  std::memcpy(&v, &u, 4);
-  return v;
-}
-float getF32(const unsigned char* p) {
-  uint32_t u = getU32(p);
-  float v;
-  std::memcpy(&v, &u, 4);
-  return v;
-}
-void putU32(std::string& s, uint32_t u) {
-  for (int i = 0; i < 4; ++i) s.push_back(char((u >> (8 * i)) & 255));
-}
-void putI32(std::string& s, int32_t v) {
-  uint32_t u;
-  std::memcpy(&u, &v, 4);
-  putU32(s, u);
-}
-void putF32(std::string& s, float v) {
-  uint32_t u;
-  std::memcpy(&u, &v, 4);
-  putU32(s, u);
-}
+using namespace little_endian;
 
 float toF32(double v, const char* what) {
   if (!std::isfinite(v) || std::fabs(v) > double(std::numeric_limits<float>::max()))
@@ -66,8 +37,8 @@ PointCache parsePc2(const std::string& bytes, const std::string& where) {
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
   if (std::memcmp(p, kSignature, 12) != 0)
     throw InputError(where, "not a PC2 file: missing the \"POINTCACHE2\" signature");
-  int32_t version = getI32(p + 12), points = getI32(p + 16), samples = getI32(p + 28);
-  float start = getF32(p + 20), rate = getF32(p + 24);
+  int32_t version = loadI32(p + 12), points = loadI32(p + 16), samples = loadI32(p + 28);
+  float start = loadF32(p + 20), rate = loadF32(p + 24);
   if (version != 1)
     throw InputError(where, "PC2 version " + std::to_string(version) + " is not supported (expected 1)");
   if (points < 0 || samples < 0)
@@ -92,7 +63,7 @@ PointCache parsePc2(const std::string& bytes, const std::string& where) {
     V.resize(points, 3);
     for (int32_t i = 0; i < points; ++i)
       for (int c = 0; c < 3; ++c, q += 4) {
-        float v = getF32(q);
+        float v = loadF32(q);
         if (!std::isfinite(v))
           throw InputError(where, "sample " + std::to_string(s) + ", point " + std::to_string(i) +
                                       ": coordinate is not finite");
@@ -117,11 +88,11 @@ std::string serializePc2(const PointCache& cache) {
   std::string out;
   out.reserve(size_t(kHeaderBytes + 12 * points * samples));
   out.append(kSignature, 12);
-  putI32(out, 1);
-  putI32(out, int32_t(points));
-  putF32(out, toF32(cache.startFrame, "startFrame"));
-  putF32(out, toF32(cache.sampleRate, "sampleRate"));
-  putI32(out, int32_t(samples));
+  appendI32(out, 1);
+  appendI32(out, int32_t(points));
+  appendF32(out, toF32(cache.startFrame, "startFrame"));
+  appendF32(out, toF32(cache.sampleRate, "sampleRate"));
+  appendI32(out, int32_t(samples));
   for (size_t s = 0; s < cache.frames.size(); ++s) {
     const Vertices& V = cache.frames[s];
     for (int64_t i = 0; i < points; ++i)
@@ -130,7 +101,7 @@ std::string serializePc2(const PointCache& cache) {
         if (!std::isfinite(v) || std::fabs(v) > double(std::numeric_limits<float>::max()))
           throw RuntimeFailure("PC2: sample " + std::to_string(s) + ", point " +
                                std::to_string(i) + ": coordinate is not a finite float32 value");
-        putF32(out, float(v));
+        appendF32(out, float(v));
       }
   }
   return out;

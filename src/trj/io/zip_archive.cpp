@@ -7,6 +7,7 @@
 #include <ostream>
 
 #include "trj/core/error.hpp"
+#include "trj/io/little_endian.hpp"
 
 namespace trj {
 namespace {
@@ -27,29 +28,14 @@ constexpr uint16_t kMadeByUnix = 3 << 8;
 // zlib takes 32-bit lengths; feed it at most this much at a time.
 constexpr uint64_t kChunk = uint64_t(1) << 30;
 
-uint16_t rd16(std::string_view s, uint64_t at) {
-  auto b = reinterpret_cast<const unsigned char*>(s.data()) + at;
-  return uint16_t(b[0] | (b[1] << 8));
-}
-uint32_t rd32(std::string_view s, uint64_t at) {
-  auto b = reinterpret_cast<const unsigned char*>(s.data()) + at;
-  return uint32_t(b[0]) | (uint32_t(b[1]) << 8) | (uint32_t(b[2]) << 16) | (uint32_t(b[3]) << 24);
-}
-uint64_t rd64(std::string_view s, uint64_t at) {
-  return uint64_t(rd32(s, at)) | (uint64_t(rd32(s, at + 4)) << 32);
-}
-void put16(std::string& s, uint64_t v) {
-  s.push_back(char(v & 0xFF));
-  s.push_back(char((v >> 8) & 0xFF));
-}
-void put32(std::string& s, uint64_t v) {
-  put16(s, v & 0xFFFF);
-  put16(s, (v >> 16) & 0xFFFF);
-}
-void put64(std::string& s, uint64_t v) {
-  put32(s, v & kMax32);
-  put32(s, v >> 32);
-}
+// Little-endian fields at byte offset `at` of the archive, and appended to it.
+const unsigned char* at_(std::string_view s, uint64_t at) { return reinterpret_cast<const unsigned char*>(s.data()) + at; }
+uint16_t rd16(std::string_view s, uint64_t at) { return little_endian::loadU16(at_(s, at)); }
+uint32_t rd32(std::string_view s, uint64_t at) { return little_endian::loadU32(at_(s, at)); }
+uint64_t rd64(std::string_view s, uint64_t at) { return little_endian::loadU64(at_(s, at)); }
+void put16(std::string& s, uint64_t v) { little_endian::appendU16(s, v); }
+void put32(std::string& s, uint64_t v) { little_endian::appendU32(s, v); }
+void put64(std::string& s, uint64_t v) { little_endian::appendU64(s, v); }
 
 bool startsWith(std::string_view s, std::string_view prefix) {
   return s.size() >= prefix.size() && s.compare(0, prefix.size(), prefix) == 0;
