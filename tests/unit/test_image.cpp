@@ -10,6 +10,7 @@
 #include <random>
 #include <set>
 
+#include "support/environment.hpp"
 #include "support/meshes.hpp"
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
@@ -332,13 +333,6 @@ std::string fakeFfmpeg(const std::filesystem::path& dir, int exitCode) {
   return path;
 }
 
-struct PathGuard {
-  std::string saved;
-  explicit PathGuard(const std::string& path) : saved(std::getenv("PATH") ? std::getenv("PATH") : "") {
-    ::setenv("PATH", path.c_str(), 1);
-  }
-  ~PathGuard() { ::setenv("PATH", saved.c_str(), 1); }
-};
 }  // namespace
 
 TEST(Mp4, WithoutFfmpegItIsARuntimeFailure) {

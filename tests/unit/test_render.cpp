@@ -10,6 +10,7 @@
 #include <fstream>
 #include <functional>
 
+#include "support/environment.hpp"
 #include "support/meshes.hpp"
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
@@ -552,15 +553,6 @@ TEST(Sources, Pc2AndObjSequencePanels) {
 
 // ---- preview files -------------------------------------------------------------
 
-namespace {
-struct PathGuard {
-  std::string saved;
-  explicit PathGuard(const std::string& path) : saved(std::getenv("PATH") ? std::getenv("PATH") : "") {
-    ::setenv("PATH", path.c_str(), 1);
-  }
-  ~PathGuard() { ::setenv("PATH", saved.c_str(), 1); }
-};
-}  // namespace
 
 TEST(Preview, WritesFramesSheetAndGifAndFallsBackWithoutFfmpeg) {
   auto dir = tempDir("render-preview");
