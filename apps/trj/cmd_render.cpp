@@ -15,7 +15,8 @@ namespace {
 
 struct RenderArgs {
   std::string mesh, outDir, labels, size = "512x512";
-  std::vector<std::string> pc2, meshes, objSeq;
+  std::vector<std::string> pc2, meshes, objSeq, sequences;
+  std::string dataset;
   int every = 1, contactSheet = 0;
   bool gif = false, mp4 = false, noPng = false, noGround = false;
   double fps = 30, azimuth = 35, elevation = 15;
@@ -51,6 +52,8 @@ int runRender(const RenderArgs& a) {
     }
   }
   for (const auto& pattern : a.objSeq) panels.push_back(objSequencePanel(pattern, base.get()));
+  if (!a.sequences.empty() && a.dataset.empty()) throw InputError("--sequence", "needs --dataset");
+  for (const auto& name : a.sequences) panels.push_back(datasetPanel(a.dataset, name));
   if (panels.empty()) {
     if (!base) throw InputError("render", "nothing to render: give an OBJ, --pc2 or --obj-seq");
     panels.push_back(stillPanel(*base));
@@ -99,7 +102,7 @@ void addRender(CLI::App& app, Runner& run) {
       "render",
       "render a mesh, an animated mesh (PC2 or OBJ sequence) or several side by side to PNG "
       "frames, a contact sheet, a GIF or an MP4");
-  sub->footer(std::string("Panels: one per --pc2 (in order), then one per --obj-seq. With "
+  sub->footer(std::string("Panels: one per --pc2 (in order), then one per --obj-seq, then one per --sequence. With "
                           "neither, the OBJ itself as a still.\nY is up, metres; the camera is "
                           "fitted once to the whole motion.\n") +
               kExitCodes);
@@ -110,6 +113,9 @@ void addRender(CLI::App& app, Runner& run) {
   sub->add_option("--mesh", a->meshes, "OBJ whose faces the matching --pc2 uses (repeatable, one per --pc2)")
       ->allow_extra_args(false);
   sub->add_option("--obj-seq", a->objSeq, "quoted glob of OBJ frames, e.g. 'out/frame_*.obj' (repeatable)")
+      ->allow_extra_args(false);
+  sub->add_option("--dataset", a->dataset, "dataset folder (trj make-dataset) for --sequence");
+  sub->add_option("--sequence", a->sequences, "a dataset sequence's ground truth by name (repeatable)")
       ->allow_extra_args(false);
   sub->add_option("--labels", a->labels, "comma-separated panel labels, e.g. 'ground truth,TRJ,NJF'");
   sub->add_option("--out-dir", a->outDir, "output folder (frames/, contact_sheet.png, preview.gif/.mp4)")

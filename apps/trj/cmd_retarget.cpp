@@ -7,19 +7,24 @@ namespace trj::cli {
 
 void addRetarget(CLI::App& app, Runner& run) {
   struct Opts {
-    std::string config, checkpoint, motion, out, jointMap;
-    std::vector<std::string> meshes, set;
+    std::string config, motion, out, jointMap;
+    std::vector<std::string> checkpoints, meshes, set;
     int frames = -1;
     bool preview = false, objSequence = false;
   };
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand("retarget", "animate target meshes (OBJ, any topology) with a motion");
   sub->footer(std::string("Motions: an AMASS .npz, a .bvh (through --joint-map, default the CMU map) or a built-in\n"
-                          "name (walk, run, jump, jumping_jacks, punch, hop, dance).\n"
+                          "name (walk, run, jump, jumping_jacks, punch, hop, dance, coverage, identity, sweep_<joint>).\n"
+                          "Checkpoint: the one trained on a built-in motion's category, else a general one; with\n"
+                          "no --checkpoint, the shipped general model (models/general/trj.pt).\n"
                           "Outputs per mesh in <out>/<mesh name>/: animation.pc2, animation.glb, summary.json,\n"
                           "obj/ (--obj-seq), preview/ (--preview). Y up, in the input mesh's units.\n") + kExitCodes);
   sub->add_option("--config", o->config, "JSON config (configs/retarget.json); flags override it");
-  sub->add_option("--checkpoint", o->checkpoint, "checkpoint from trj train");
+  sub->add_option("--checkpoint", o->checkpoints,
+                  "checkpoint from trj train (repeatable: the one trained on the motion's category is used, else a "
+                  "general one; none: the shipped general model)")
+      ->allow_extra_args(false);
   sub->add_option("--motion", o->motion, "motion: file or built-in name");
   sub->add_option("--mesh", o->meshes, "target OBJ files or quoted globs (repeatable)");
   sub->add_option("--out", o->out, "output folder");
@@ -32,7 +37,10 @@ void addRetarget(CLI::App& app, Runner& run) {
     run = [o] {
       nlohmann::json j = o->config.empty() ? nlohmann::json::object() : readJsonFile(o->config);
       for (const auto& s : o->set) applyOverride(j, s);
-      if (!o->checkpoint.empty()) j["checkpoint"] = o->checkpoint;
+      if (!o->checkpoints.empty()) {
+        j["checkpoint"] = o->checkpoints.front();
+        j["checkpoints"] = std::vector<std::string>(o->checkpoints.begin() + 1, o->checkpoints.end());
+      }
       if (!o->motion.empty()) j["motion"] = o->motion;
       if (!o->meshes.empty()) j["meshes"] = o->meshes;
       if (!o->out.empty()) j["out"] = o->out;

@@ -19,6 +19,7 @@ void addRetarget(CLI::App& app, Runner& run);
 void addEval(CLI::App& app, Runner& run);
 void addExperiment(CLI::App& app, Runner& run);
 void addMakeMesh(CLI::App& app, Runner& run);
+void addExportModel(CLI::App& app, Runner& run);
 
 /// Text for the exit codes, appended to every --help.
 extern const char* const kExitCodes;

@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
   cli::addEval(app, run);
   cli::addExperiment(app, run);
   cli::addMakeMesh(app, run);
+  cli::addExportModel(app, run);
   cli::addRender(app, run);
 
   try {

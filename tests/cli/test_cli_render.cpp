@@ -111,3 +111,27 @@ TEST(CliRender, BadInputsGiveOneLineAndExitCode2) {
   EXPECT_NE(r.err.find("42"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("162"), std::string::npos) << r.err;
 }
+
+TEST(CliRender, DatasetSequencesSideBySide) {
+  auto dir = tempDir("cli-render-dataset");
+  const std::string ds = (dir / "ds").string();
+  std::ofstream((dir / "ds.json").string())
+      << R"({"source": "builtin", "out": ")" << ds
+      << R"(", "builtin": {"faces": 500, "train_subjects": 1, "test_subjects": 0, "frames": 8,
+             "categories": ["coverage", "hop"], "coverage_sequences": 1, "coverage_frames": 8}})";
+  ASSERT_EQ(runTrj("-q --threads 1 make-dataset --config " + (dir / "ds.json").string()).exitCode, 0);
+  RunResult r = runTrj("-q --threads 1 render --dataset " + ds + " --sequence train00_coverage --sequence train00_hop" +
+                       " --size 48x64 --contact-sheet 2 --no-png --out-dir " + (dir / "sheet").string());
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  Image sheet = readImage((dir / "sheet" / "contact_sheet.png").string());
+  EXPECT_GE(sheet.width, 2 * 48) << "two panels side by side";
+  // A misspelt sequence names the dataset and suggests the right one; nothing is written.
+  r = runTrj("-q --threads 1 render --dataset " + ds + " --sequence train00_hopp --out-dir " + (dir / "bad").string());
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_EQ(r.errLines(), 1) << r.err;
+  EXPECT_NE(r.err.find("did you mean 'train00_hop'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "bad" / "contact_sheet.png"));
+  r = runTrj("-q render --sequence train00_hop --out-dir " + (dir / "bad").string());
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.err.find("needs --dataset"), std::string::npos) << r.err;
+}

@@ -56,6 +56,11 @@ struct JointMap {
 /// "did you mean" hint), a missing or non-positive scale, an up axis other than
 /// "y"/"z", and joint entries that are not a string, a list of strings or null.
 JointMap parseJointMap(const std::string& json, const std::string& where);
+/// The joint map shipped with trj for CMU's BVH skeleton (path of the file):
+/// configs/joint_maps/cmu.json below the working directory, else in the source tree
+/// trj was built from.
+std::string defaultJointMapPath();
+
 /// Reads and parses a joint map file. Throws InputError naming `path`.
 JointMap loadJointMap(const std::string& path);
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "trj/body/anatomy.hpp"
 #include "trj/body/rotation.hpp"
 #include "trj/body/skeleton.hpp"
 #include "trj/core/error.hpp"
@@ -14,50 +15,10 @@ namespace trj {
 
 namespace {
 
+using namespace anatomy;
+
 constexpr double kPi = M_PI;
 constexpr double kGravity = 9.81;  // m/s^2, for flight heights H = g T^2 / 8
-constexpr int kJoints = 24;
-
-// SMPL joint indices.
-enum Joint {
-  pelvis = 0, l_hip, r_hip, spine1, l_knee, r_knee, spine2, l_ankle, r_ankle, spine3, l_foot,
-  r_foot, neck, l_collar, r_collar, head, l_shoulder, r_shoulder, l_elbow, r_elbow, l_wrist,
-  r_wrist, l_hand, r_hand
-};
-
-/// A side's joints: sg = +1 for the left (at +X), -1 for the right.
-struct Side {
-  double sg;
-  int hip, knee, ankle, collar, shoulder, elbow, wrist;
-};
-const Side kLeft{+1, l_hip, l_knee, l_ankle, l_collar, l_shoulder, l_elbow, l_wrist};
-const Side kRight{-1, r_hip, r_knee, r_ankle, r_collar, r_shoulder, r_elbow, r_wrist};
-
-Eigen::Matrix3d Rx(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix(); }
-Eigen::Matrix3d Ry(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
-Eigen::Matrix3d Rz(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
-
-// Anatomical joint rotations in SMPL's rest frame. Positive `flex` moves a thigh or
-// upper arm forward (+Z), `abd` moves a limb away from the body's midline.
-Eigen::Matrix3d hipRot(const Side& s, double flex, double abd, double twist = 0) {
-  return Rx(-flex) * Rz(s.sg * abd) * Ry(s.sg * twist);
-}
-Eigen::Matrix3d kneeRot(double flex) { return Rx(std::max(0.0, flex)); }  // shin swings back only
-/// `plantar` > 0 points the toes down; `roll` tilts the sole outward.
-Eigen::Matrix3d ankleRot(const Side& s, double plantar, double roll = 0) { return Rx(plantar) * Rz(-s.sg * roll); }
-/// `down` lowers the arm from the T-pose towards the side (pi/2: hanging), `fwd`
-/// then swings it forward about the left-right axis, `twist` turns it about itself.
-Eigen::Matrix3d shoulderRot(const Side& s, double down, double fwd, double twist = 0) {
-  return Rx(-fwd) * Rz(-s.sg * down) * Rx(s.sg * twist);
-}
-Eigen::Matrix3d elbowRot(const Side& s, double flex) { return Ry(-s.sg * std::max(0.0, flex)); }
-/// `elev` shrugs the shoulder up, `protract` brings it forward.
-Eigen::Matrix3d collarRot(const Side& s, double elev, double protract) {
-  return Rz(s.sg * elev) * Ry(-s.sg * protract);
-}
-/// `lean` > 0 bends forward, `bend` > 0 to the character's left, `twist` > 0 turns the
-/// left shoulder back.
-Eigen::Matrix3d spineRot(double lean, double bend, double twist) { return Rx(lean) * Rz(-bend) * Ry(twist); }
 
 double rc(double x) { return 0.5 * (1 + std::cos(x)); }  // raised cosine in [0, 1]
 double frac(double x) { return x - std::floor(x); }
@@ -157,13 +118,6 @@ struct PoseFrame {
   Eigen::Vector2d horiz = Eigen::Vector2d::Zero();
   PoseFrame() { R.fill(Eigen::Matrix3d::Identity()); }
 };
-
-/// Spreads a trunk rotation over the three spine joints.
-void setSpine(PoseFrame& p, double lean, double bend, double twist) {
-  p.R[spine1] = spineRot(0.4 * lean, 0.4 * bend, 0.3 * twist);
-  p.R[spine2] = spineRot(0.3 * lean, 0.3 * bend, 0.3 * twist);
-  p.R[spine3] = spineRot(0.3 * lean, 0.3 * bend, 0.4 * twist);
-}
 
 // ---- the motions (t in seconds) -----------------------------------------------
 
@@ -433,7 +387,7 @@ PoseFrame gait(double t, const Style& s, const GaitParams& g) {
   const double cL = st.cycle[0];
   const double yaw = -g.yaw * std::cos(2 * kPi * cL);
   const double roll = g.roll * std::sin(4 * kPi * cL);
-  setSpine(p, g.lean, -roll, -1.6 * yaw);
+  setSpine(p.R, g.lean, -roll, -1.6 * yaw);
   p.R[neck] = Rx(-0.5 * (g.tilt + g.lean));
   p.R[head] = Rx(0.03 * std::sin(4 * kPi * cL));
   p.has_height = true;
@@ -469,7 +423,7 @@ PoseFrame jump(double t, const Style& s) {
     p.R[sd->elbow] = elbowRot(*sd, s.elbow + 0.3 * crouch);
   }
   p.R[pelvis] = Rx(tilt);
-  setSpine(p, 0.3 * crouch + 0.5 * s.lean, 0, 0);
+  setSpine(p.R, 0.3 * crouch + 0.5 * s.lean, 0, 0);
   p.R[neck] = Rx(-0.3 * crouch);
   const double flightT = (t1 - t0) * T;
   p.lift = kGravity * flightT * flightT / 8 * flightArc(tau, t0, t1);
@@ -506,7 +460,7 @@ PoseFrame hop(double t, const Style& s) {
     p.R[sd->elbow] = elbowRot(*sd, 0.3 + s.elbow);
   }
   p.R[pelvis] = Rz(-0.06 * stance.sg) * Rx(tilt);
-  setSpine(p, 0.1 * c + s.lean, 0.08 * stance.sg, 0);
+  setSpine(p.R, 0.1 * c + s.lean, 0.08 * stance.sg, 0);
   const double flightT = (t1 - t0) * T;
   p.lift = kGravity * flightT * flightT / 8 * flightArc(tau, t0, t1);
   const double dist = 0.2 * s.travel;
@@ -533,7 +487,7 @@ PoseFrame jumpingJacks(double t, const Style& s) {
     p.R[sd->elbow] = elbowRot(*sd, 0.5 * s.elbow + 0.1 * open);
     p.R[sd->collar] = collarRot(*sd, 0.15 * open, 0);
   }
-  setSpine(p, 0.5 * s.lean, 0, 0);
+  setSpine(p.R, 0.5 * s.lean, 0, 0);
   p.lift = 0.06 * s.bounce * flight;
   return p;
 }
@@ -587,7 +541,7 @@ PoseFrame punch(double t, const Style& s) {
   p.has_height = true;
   p.height = st.transY;
   const double twist = -0.4 * punchSg * e * std::min(1.0, s.amp);
-  setSpine(p, 0.1 + s.lean, 0, twist);
+  setSpine(p.R, 0.1 + s.lean, 0, twist);
   p.R[neck] = Ry(-0.6 * (yaw + twist)) * Rx(-0.1);
   p.horiz = {0.0, st.transZ};
   return p;
@@ -619,7 +573,7 @@ PoseFrame dance(double t, const Style& s) {
   const double roll = 0.08 * sway;
   const double yaw = 0.3 * twistW * std::sin(0.25 * be);
   p.R[pelvis] = Ry(yaw) * Rz(roll);
-  setSpine(p, s.lean + 0.05 * std::sin(be), -1.2 * roll, -0.5 * yaw);
+  setSpine(p.R, s.lean + 0.05 * std::sin(be), -1.2 * roll, -0.5 * yaw);
   p.R[neck] = Rz(0.5 * roll);
   p.R[head] = Rx(0.12 * std::sin(be));
   p.horiz = {0.06 * stepW * sway, 0.0};
@@ -711,6 +665,42 @@ const ProceduralReferenceBody& proceduralReferenceBody() {
     return b;
   }();
   return body;
+}
+
+RowMatrixXd groundedTranslation(const RowMatrixXd& poses, double softness) {
+  TRJ_ASSERT(poses.cols() == 3 * kJoints, "groundedTranslation needs 72 pose columns");
+  const ProceduralReferenceBody& body = proceduralReferenceBody();
+  const std::vector<int>& parents = smplSkeleton().parents;
+  // Contact points: the six sole points, and the front of each knee (5 cm in front
+  // of and below the joint, in the shin's frame) so that kneeling rests on the knee.
+  auto contacts = [&](const std::array<Eigen::Matrix3d, kJoints>& R) {
+    Eigen::Matrix<double, 6, 3> sole;
+    solePoints(body, R, sole);
+    std::array<Eigen::Matrix3d, kJoints> G;
+    std::array<Eigen::Vector3d, kJoints> pos;
+    for (int j = 0; j < kJoints; ++j) {
+      const int pj = parents[size_t(j)];
+      const Eigen::Vector3d rest = body.joints.row(j).transpose();
+      G[size_t(j)] = pj < 0 ? R[size_t(j)] : G[size_t(pj)] * R[size_t(j)];
+      pos[size_t(j)] = pj < 0 ? rest : Eigen::Vector3d(pos[size_t(pj)] + G[size_t(pj)] * (rest - body.joints.row(pj).transpose()));
+    }
+    Eigen::VectorXd y(8);
+    for (int i = 0; i < 6; ++i) y[i] = sole(i, 1);
+    for (int k = 0; k < 2; ++k) {
+      const int knee = k == 0 ? l_knee : r_knee;
+      y[6 + k] = (pos[size_t(knee)] + G[size_t(knee)] * Eigen::Vector3d(0, -0.03, 0.05)).y();
+    }
+    return y;
+  };
+  std::array<Eigen::Matrix3d, kJoints> R;
+  R.fill(Eigen::Matrix3d::Identity());
+  const double restLow = softMin(contacts(R), softness);
+  RowMatrixXd trans = RowMatrixXd::Zero(poses.rows(), 3);
+  for (Eigen::Index t = 0; t < poses.rows(); ++t) {
+    for (int j = 0; j < kJoints; ++j) R[size_t(j)] = axisAngleToMatrix(poses.row(t).segment<3>(3 * j).transpose());
+    trans(t, 1) = restLow - softMin(contacts(R), softness);
+  }
+  return trans;
 }
 
 std::vector<std::string> proceduralMotionNames() {

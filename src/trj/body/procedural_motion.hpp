@@ -66,4 +66,12 @@ struct ProceduralReferenceBody {
 };
 const ProceduralReferenceBody& proceduralReferenceBody();
 
+/// Root translations (N x 3, metres) that keep a pose sequence standing on the
+/// ground: y lifts or lowers the root so that the lowest contact point of the
+/// reference body (the six sole points and the front of the knees, so kneeling
+/// rests on a knee) is at the rest pose's ground (a soft minimum with temperature
+/// `softness` metres, smooth when the lowest point changes); x = z = 0.
+/// poses: N x 72 local axis-angle on smplSkeleton(), the root's own rotation included.
+RowMatrixXd groundedTranslation(const RowMatrixXd& poses, double softness = 0.004);
+
 }  // namespace trj

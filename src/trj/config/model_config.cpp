@@ -26,7 +26,7 @@ void AttentionConfig::visit(ConfigVisitor& v) {
 void ModelConfig::visit(ConfigVisitor& v) {
   v.field("method", method, "trj, njf or vertex_ode", {"trj", "njf", "vertex_ode"});
   v.field("window", window, "frames per window", Range{2, 1024});
-  v.field("pose", pose, "joint-angle representation", {"euler", "axis_angle"});
+  v.field("pose", pose, "joint-angle representation", {"euler", "axis_angle", "rotation_6d"});
   v.field("jac_hidden", jac_hidden, "JacFC hidden width", Range{1, 4096});
   v.field("jac_out", jac_out, "JacFC output width", Range{1, 4096});
   v.field("posing_hidden", posing_hidden, "posing network hidden widths");

@@ -40,7 +40,8 @@ struct ModelConfig {
   std::string method = "trj";  ///< "trj", "njf" (posing network alone) or "vertex_ode"
   int window = 32;             ///< frames per window
   std::string pose = "euler";  ///< joint angles fed to the networks: "euler" (paper, XYZ
-                               ///< relative to the parent) or "axis_angle" (release)
+                               ///< relative to the parent), "axis_angle" (release) or
+                               ///< "rotation_6d" (continuous; body/pose_features.hpp)
   int jac_hidden = 64, jac_out = 32;           ///< JacFC 9 -> 64 -> 32
   std::vector<int> posing_hidden{512, 256, 128};
   std::vector<int> residual_hidden{512, 256};

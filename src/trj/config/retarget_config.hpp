@@ -19,7 +19,11 @@ struct RetargetOutputs {
 };
 
 struct RetargetConfig {
-  std::string checkpoint;            ///< a trj train checkpoint (required)
+  std::string checkpoint;            ///< a trj train checkpoint; empty with no `checkpoints`:
+                                     ///< the shipped general model (models/general/trj.pt)
+  /// Further checkpoints to choose from (retarget.hpp, chooseCheckpoint): the one
+  /// trained on the motion's built-in category, else one trained on every category.
+  std::vector<std::string> checkpoints;
   std::string motion = "walk";       ///< AMASS .npz, .bvh or a built-in motion name
   std::string joint_map;             ///< BVH joint map (empty: the shipped CMU map)
   std::vector<std::string> meshes;   ///< OBJ files or globs (required)

@@ -12,7 +12,7 @@ void DataConfig::visit(ConfigVisitor& v) {
 void OptimConfig::visit(ConfigVisitor& v) {
   v.field("lr", lr, "Adam learning rate", positive());
   v.field("weight_decay", weight_decay, "Adam weight decay", nonNegative());
-  v.field("schedule", schedule, "learning-rate schedule", {"plateau", "constant"});
+  v.field("schedule", schedule, "learning-rate schedule", {"plateau", "constant", "cosine"});
   v.field("plateau_factor", plateau_factor, "lr factor on a plateau", Range{0.0, 1.0, true});
   v.field("plateau_patience", plateau_patience, "epochs without improvement before a drop", nonNegative());
   v.field("min_lr", min_lr, "lower bound of the lr", nonNegative());

@@ -21,7 +21,10 @@ struct DataConfig {
 struct OptimConfig {
   double lr = 1e-3;                     ///< Adam (release)
   double weight_decay = 0;
-  std::string schedule = "plateau";     ///< "plateau" (release: ReduceLROnPlateau) or "constant"
+  /// "plateau" (release: ReduceLROnPlateau; best.pt is the epoch of the lowest mean
+  /// vertex loss), "constant", or "cosine" (per step from lr down to min_lr at the
+  /// last step, max_steps or epochs; best.pt is the final model)
+  std::string schedule = "plateau";
   double plateau_factor = 0.7;
   int plateau_patience = 2;             ///< epochs without improvement (of the mean vertex loss) before the lr drops
   double min_lr = 1e-6;

@@ -9,9 +9,13 @@
 #include <mutex>
 #include <thread>
 
+#include <spdlog/spdlog.h>
+
 #include "trj/body/amass.hpp"
 #include "trj/body/body_model.hpp"
 #include "trj/body/builtin_body.hpp"
+#include "trj/body/bvh_to_smpl.hpp"
+#include "trj/body/pose_coverage.hpp"
 #include "trj/body/procedural_motion.hpp"
 #include "trj/body/rotation.hpp"
 #include "trj/body/soft_tissue.hpp"
@@ -19,6 +23,7 @@
 #include "trj/core/glob.hpp"
 #include "trj/core/progress.hpp"
 #include "trj/core/threads.hpp"
+#include "trj/io/bvh.hpp"
 #include "trj/io/dataset.hpp"
 
 namespace fs = std::filesystem;
@@ -32,22 +37,39 @@ void SoftTissueConfig::visit(ConfigVisitor& v) {
   v.field("amplitude", amplitude, "scale of the softness map", nonNegative());
 }
 
+void BvhClipsConfig::visit(ConfigVisitor& v) {
+  v.field("train", train, "BVH files or globs posed on the training subjects");
+  v.field("test", test, "BVH files or globs posed on the held-out subjects only");
+  v.field("joint_map", joint_map, "joint-name map JSON (empty: configs/joint_maps/cmu.json)");
+  v.field("cut_frames", cut_frames, "cut training clips into pieces of this many frames (0: whole)", Range{0, 100000});
+  v.field("category", category, "category of every clip (empty: mocap_<file stem>)");
+  v.field("skip_missing", skip_missing, "skip listed files that do not exist (with a warning)");
+  if (v.reading() && cut_frames == 1) throw InputError(v.origin(), "key '" + v.fullKey("cut_frames") + "' must be 0 or at least 2");
+}
+
 void BuiltinSourceConfig::visit(ConfigVisitor& v) {
   v.field("faces", faces, "triangles of the built-in body (snapped to 500 n^2)", Range{100, 40000});
   v.field("train_subjects", train_subjects, "body shapes in the train split", Range{1, 10000});
   v.field("test_subjects", test_subjects, "held-out body shapes", Range{0, 10000});
+  v.field("val_subjects", val_subjects, "held-out body shapes of the val split", Range{0, 10000});
   v.field("seed", seed, "subjects' shapes and styles", nonNegative());
   v.field("beta_stddev", beta_stddev, "betas standard deviation", nonNegative());
-  v.field("categories", categories, "procedural motions to generate");
+  v.field("categories", categories, "built-in motions to generate");
+  v.field("test_categories", test_categories, "built-in motions posed on the held-out (val, test) subjects only");
   v.field("sequences_per_category", sequences_per_category, "sequences per subject and motion", Range{1, 1000});
+  v.field("coverage_sequences", coverage_sequences, "coverage sequences per subject", Range{1, 10000});
+  v.field("coverage_frames", coverage_frames, "frames of each coverage sequence", Range{2, 100000});
   v.field("frames", frames, "frames of activity per sequence", Range{2, 100000});
   v.field("hold_frames", hold_frames, "frames easing into rest and holding it", nonNegative());
   v.field("fps", fps, "frames per second", Range{1, 1000});
   v.field("variation", variation, "per-subject motion variation", nonNegative());
   v.section("soft_tissue", soft_tissue);
+  v.section("bvh", bvh);
   if (v.reading()) {
-    auto names = proceduralMotionNames();
-    for (const auto& c : categories)
+    auto names = builtinMotionNames();
+    std::vector<std::string> all = categories;
+    all.insert(all.end(), test_categories.begin(), test_categories.end());
+    for (const auto& c : all)
       if (std::find(names.begin(), names.end(), c) == names.end()) {
         std::string list;
         for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
@@ -55,7 +77,8 @@ void BuiltinSourceConfig::visit(ConfigVisitor& v) {
         throw InputError(v.origin(), "key '" + v.fullKey("categories") + "': unknown motion '" + c + "' (one of " + list + ")" +
                                          (hint.empty() ? "" : ", did you mean '" + hint + "'?"));
       }
-    if (categories.empty()) throw InputError(v.origin(), "key '" + v.fullKey("categories") + "' is empty");
+    if (categories.empty() && bvh.train.empty() && bvh.test.empty())
+      throw InputError(v.origin(), "key '" + v.fullKey("categories") + "' is empty and there are no BVH clips");
   }
 }
 
@@ -201,44 +224,127 @@ MakeDatasetResult writeSequences(DatasetWriter& writer, int n, const std::functi
   return r;
 }
 
+// A clip's category: the configured one, or "mocap_<file stem>" (characters other
+// than letters, digits, '_' and '-' become '_').
+std::string clipCategory(const BvhClipsConfig& c, const std::string& path) {
+  if (!c.category.empty()) return c.category;
+  std::string name = "mocap_" + fs::path(path).stem().string();
+  for (auto& ch : name)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-') ch = '_';
+  return name;
+}
+
+// The BVH clips of one split converted onto the built-in skeleton at `fps`, train
+// clips cut into pieces of cut_frames (a last piece shorter than half of that is
+// dropped). Throws InputError for a clip listed in both splits.
+struct ClipPiece { std::string category, name; Motion motion; };
+std::vector<ClipPiece> loadClips(const BvhClipsConfig& c, const std::vector<std::string>& globs, bool train,
+                                 const RowMatrixXd& restJoints, double fps) {
+  std::vector<ClipPiece> pieces;
+  auto expand = [&](const std::vector<std::string>& patterns) {
+    if (!c.skip_missing) return expandGlobs(patterns, "BVH clip");
+    std::vector<std::string> present;
+    for (const auto& p : patterns) {
+      try {
+        for (const auto& f : expandGlobs({p}, "BVH clip")) present.push_back(f);
+      } catch (const InputError&) {
+        spdlog::warn("make-dataset: BVH clip '{}' not found, skipped (builtin.bvh.skip_missing)", p);
+      }
+    }
+    return present;
+  };
+  std::vector<std::string> files = expand(globs);
+  if (files.empty()) return pieces;
+  if (train && !c.test.empty()) {
+    std::vector<std::string> test = expand(c.test);
+    for (const auto& f : files)
+      for (const auto& t : test) {
+        std::error_code ec;
+        if (fs::equivalent(f, t, ec))
+          throw InputError(f, "listed under both builtin.bvh.train and builtin.bvh.test; an evaluation clip must not be trained on");
+      }
+  }
+  const JointMap map = loadJointMap(c.joint_map.empty() ? defaultJointMapPath() : c.joint_map);
+  for (const auto& f : files) {
+    BvhToSmplOptions bo;
+    bo.targetFps = fps;
+    Motion m = bvhToSmpl(readBvh(f), map, smplSkeleton(), restJoints, bo);
+    const std::string category = clipCategory(c, f);
+    const std::string stem = clipCategory(BvhClipsConfig{}, f).substr(6);
+    const int T = m.numFrames(), n = train && c.cut_frames > 0 ? c.cut_frames : T;
+    for (int start = 0, k = 0; start < T; start += n, ++k) {
+      const int len = std::min(n, T - start);
+      if (len < 2 || (k > 0 && 2 * len < n)) break;
+      ClipPiece p;
+      p.category = category;
+      p.name = stem + (n < T ? "_" + std::to_string(k) : "");
+      p.motion = m;
+      p.motion.poses = m.poses.middleRows(start, len);
+      p.motion.trans = m.trans.middleRows(start, len);
+      p.motion.trans.rowwise() -= m.trans.row(start);  // each piece starts at the origin
+      p.motion.trans.col(1).array() += m.trans(start, 1);  // but keeps its height
+      p.motion.category = category;
+      pieces.push_back(std::move(p));
+    }
+  }
+  return pieces;
+}
+
 MakeDatasetResult makeBuiltin(const MakeDatasetConfig& cfg, bool overwrite, bool showProgress) {
   const auto& b = cfg.builtin;
   BuiltinBodyOptions bo;
   bo.targetFaces = b.faces;
   BuiltinBody body = makeBuiltinBody(bo);
-  struct Job { std::string subject, split, category; Eigen::VectorXd betas; uint64_t motionSeed; int index; };
+  const RowMatrixXd meanJoints = restJoints(body.model, Eigen::VectorXd());
+  const std::vector<ClipPiece> trainClips = loadClips(b.bvh, b.bvh.train, true, meanJoints, b.fps);
+  const std::vector<ClipPiece> testClips = loadClips(b.bvh, b.bvh.test, false, meanJoints, b.fps);
+  // A job is a built-in motion (clip < 0) or a clip piece of its split.
+  struct Job { std::string subject, split, category; Eigen::VectorXd betas; uint64_t motionSeed; int index, count, clip; };
   std::vector<Job> jobs;
-  for (int s = 0; s < b.train_subjects + b.test_subjects; ++s) {
-    bool test = s >= b.train_subjects;
-    char name[16];
-    std::snprintf(name, sizeof name, "%s%02d", test ? "test" : "train", test ? s - b.train_subjects : s);
+  // Subjects in order: train, test, val (so adding val subjects keeps the others).
+  const int nTrain = b.train_subjects, nTest = b.test_subjects;
+  for (int s = 0; s < nTrain + nTest + b.val_subjects; ++s) {
+    const std::string split = s < nTrain ? "train" : s < nTrain + nTest ? "test" : "val";
+    const int index = s < nTrain ? s : s < nTrain + nTest ? s - nTrain : s - nTrain - nTest;
+    char name[24];
+    std::snprintf(name, sizeof name, "%s%02d", split.c_str(), index);
     uint64_t subjectSeed = uint64_t(b.seed) * 7919u + uint64_t(s) * 104729u + 17u;
     Eigen::VectorXd betas = sampleBuiltinBetas(subjectSeed, kBuiltinShapeCount, b.beta_stddev);
-    for (size_t c = 0; c < b.categories.size(); ++c)
-      for (int k = 0; k < b.sequences_per_category; ++k)
-        jobs.push_back({name, test ? "test" : "train", b.categories[c], betas,
-                        subjectSeed * 31u + uint64_t(c) * 1009u + uint64_t(k), k});
+    std::vector<std::string> motions = b.categories;
+    if (split != "train") motions.insert(motions.end(), b.test_categories.begin(), b.test_categories.end());
+    for (size_t c = 0; c < motions.size(); ++c) {
+      const int count = motions[c] == "coverage" ? b.coverage_sequences : b.sequences_per_category;
+      for (int k = 0; k < count; ++k)
+        jobs.push_back({name, split, motions[c], betas, subjectSeed * 31u + uint64_t(c) * 1009u + uint64_t(k), k, count, -1});
+    }
+    if (split == "val") continue;  // evaluation clips are for the test split only
+    const auto& clips = split == "test" ? testClips : trainClips;
+    for (size_t c = 0; c < clips.size(); ++c) jobs.push_back({name, split, clips[c].category, betas, 0, 0, 1, int(c)});
   }
   nlohmann::json extra = {{"source", "builtin"},
                           {"config", configToJson(cfg)},
                           {"body", {{"faces", body.model.faces.rows()}, {"vertices", body.model.numVertices()}}},
-                          {"rest_joints", jointsJson(restJoints(body.model, Eigen::VectorXd()))}};
+                          {"rest_joints", jointsJson(meanJoints)}};
   DatasetWriter writer(cfg.out, smplSkeleton(), extra, overwrite);
   return writeSequences(
       writer, int(jobs.size()),
       [&](int i) {
         const Job& j = jobs[size_t(i)];
-        ProceduralMotionOptions mo;
-        mo.frames = b.frames;
-        mo.fps = b.fps;
-        mo.seed = j.motionSeed;
-        mo.variation = b.variation;
-        mo.hold_frames = b.hold_frames;
-        Motion m = makeProceduralMotion(j.category, mo);
+        std::string name = j.subject + "_";
+        Motion m;
+        if (j.clip >= 0) {
+          const ClipPiece& p = (j.split == "test" ? testClips : trainClips)[size_t(j.clip)];
+          m = p.motion;
+          name += p.name;
+        } else {
+          const int frames = j.category == "coverage" ? b.coverage_frames : b.frames;
+          m = makeBuiltinMotion(j.category, frames, b.fps, j.motionSeed, b.variation, b.hold_frames);
+          name += j.category + (j.count > 1 ? "_" + std::to_string(j.index) : "");
+        }
         Sequence s = makeSequence(body.model, body.softness, j.betas, m, &b.soft_tissue, RowMatrixXd());
         s.subject = j.subject;
         s.split = j.split;
-        s.name = j.subject + "_" + j.category + (b.sequences_per_category > 1 ? "_" + std::to_string(j.index) : "");
+        s.name = name;
         return s;
       },
       cfg.compress, showProgress);

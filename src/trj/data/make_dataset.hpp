@@ -23,14 +23,42 @@ struct SoftTissueConfig {
   void visit(ConfigVisitor& v);
 };
 
+/// Motion-capture clips driving the built-in bodies (BVH through a joint map).
+/// A clip listed under `train` is posed on the training subjects only, one under
+/// `test` on the held-out subjects only, so an evaluation clip is never trained on
+/// (a file in both lists is an error).
+struct BvhClipsConfig {
+  std::vector<std::string> train;  ///< BVH files or globs for the train split
+  std::vector<std::string> test;   ///< BVH files or globs for the test split
+  std::string joint_map;           ///< joint-name map JSON; empty: configs/joint_maps/cmu.json
+  int cut_frames = 0;              ///< train clips are cut into pieces of this many frames
+                                   ///< (after resampling to builtin.fps; 0: whole clips);
+                                   ///< test clips stay whole
+  std::string category;            ///< category of every clip; empty: "mocap_<file stem>"
+  bool skip_missing = false;       ///< a listed file that does not exist is skipped with a
+                                   ///< warning instead of failing (optional data such as
+                                   ///< ../shared's clip)
+  void visit(ConfigVisitor& v);
+};
+
 struct BuiltinSourceConfig {
   int faces = 2000;            ///< triangles of the built-in body (snapped: 500 n^2)
   int train_subjects = 6;      ///< body shapes in the train split
   int test_subjects = 2;       ///< held-out body shapes (the test split)
+  int val_subjects = 0;        ///< further held-out body shapes (the "val" split), for
+                               ///< choosing settings without looking at the test split
   int64_t seed = 1;            ///< subjects' shapes and motion styles
   double beta_stddev = 1.0;    ///< betas ~ N(0, stddev^2), clamped to +-3
+  /// Built-in motions (body/pose_coverage.hpp: the procedural ones, "coverage",
+  /// "identity" and the range sweeps "sweep_<joint group>").
   std::vector<std::string> categories{"walk", "run", "jump", "jumping_jacks", "punch", "hop", "dance"};
+  /// Built-in motions posed on the held-out subjects only (val and test splits):
+  /// evaluation sets such as "identity" and the sweeps, never trained on.
+  std::vector<std::string> test_categories;
   int sequences_per_category = 1;  ///< per subject
+  int coverage_sequences = 8;      ///< per subject, of "coverage" (when listed; each a new draw)
+  int coverage_frames = 192;       ///< frames of each coverage sequence
+  BvhClipsConfig bvh;              ///< motion capture on the same bodies (optional)
   int frames = 96;             ///< frames of activity per sequence
   int hold_frames = 0;         ///< frames easing into and holding the rest pose at the end
   double fps = 30;

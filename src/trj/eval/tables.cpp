@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <sstream>
 #include <utility>
@@ -137,26 +138,85 @@ std::string categoryTable(const ResultIndex& idx, const std::string& category) {
   return out.str();
 }
 
-std::string combinedTable(const ResultIndex& idx) {
-  std::vector<std::string> columns = idx.categories();
-  columns.push_back(kAll);
+// A "### <title>" table: rows = methods, one column per entry of `columns`, each
+// cell "L2-V / L2-J / L2-N / jitter ratio" of cell(method, column) ("-" if null).
+std::string cellTable(const std::string& title, const std::string& note, const std::vector<std::string>& methods,
+                      const std::vector<std::string>& columns,
+                      const std::function<const MethodResult*(const std::string&, const std::string&)>& cell) {
   std::ostringstream out;
-  out << "### all categories\n\n"
-      << "Each cell: L2-V (cm) / L2-J / L2-N (deg) / jitter ratio.\n\n"
+  out << "### " << title << "\n\n"
+      << "Each cell: L2-V (cm) / L2-J / L2-N (deg) / jitter ratio" << (note.empty() ? "" : ", " + note) << ".\n\n"
       << "| method |";
   for (const std::string& c : columns) out << " " << markdownCell(c) << " |";
   out << "\n| --- |";
   for (size_t i = 0; i < columns.size(); ++i) out << " --- |";
   out << "\n";
-  for (const std::string& m : idx.methods()) {
+  for (const std::string& m : methods) {
     out << "| " << markdownCell(m) << " |";
     for (const std::string& c : columns) {
-      const Shown s = shown(idx.find(m, c));
+      const Shown s = shown(cell(m, c));
       out << " " << s.l2v << " / " << s.l2j << " / " << s.l2n << " / " << s.jitter << " |";
     }
     out << "\n";
   }
   return out.str();
+}
+
+const std::vector<std::string>& setOrder() {
+  static const std::vector<std::string> order = {"identity", "range sweeps", "motion capture", "pose coverage",
+                                                 "named motions"};
+  return order;
+}
+
+// Each method's results pooled per evaluation set, in setOrder(); empty when every
+// category is a named motion (the table would repeat "all").
+std::vector<MethodResult> pooledBySet(const ResultIndex& idx) {
+  bool other = false;
+  for (const std::string& c : idx.categories()) other |= evaluationSet(c) != "named motions";
+  std::vector<MethodResult> out;
+  if (!other) return out;
+  for (const std::string& m : idx.methods())
+    for (const std::string& set : setOrder()) {
+      MethodResult pooled;
+      pooled.method = m;
+      pooled.category = "set:" + set;
+      MetricsAggregator agg;
+      for (const std::string& c : idx.categories())
+        if (const MethodResult* r = idx.find(m, c); r && evaluationSet(c) == set) {
+          agg.add(r->values);
+          pooled.sequences += r->sequences;
+          pooled.frames += r->frames;
+        }
+      if (pooled.sequences == 0) continue;
+      pooled.values = agg.result();
+      out.push_back(std::move(pooled));
+    }
+  return out;
+}
+
+std::string setTable(const ResultIndex& idx) {
+  const std::vector<MethodResult> pooled = pooledBySet(idx);
+  if (pooled.empty()) return "";
+  std::vector<std::string> columns;
+  for (const std::string& set : setOrder())
+    for (const MethodResult& r : pooled)
+      if (r.category == "set:" + set) {
+        columns.push_back(set);
+        break;
+      }
+  auto cell = [&](const std::string& m, const std::string& set) -> const MethodResult* {
+    for (const MethodResult& r : pooled)
+      if (r.method == m && r.category == "set:" + set) return &r;
+    return nullptr;
+  };
+  return cellTable("by evaluation set", "pooled over the set's categories", idx.methods(), columns, cell);
+}
+
+std::string combinedTable(const ResultIndex& idx) {
+  std::vector<std::string> columns = idx.categories();
+  columns.push_back(kAll);
+  return cellTable("all categories", "", idx.methods(), columns,
+                   [&](const std::string& m, const std::string& c) { return idx.find(m, c); });
 }
 
 std::string driftTable(const ResultIndex& idx, const std::string& category) {
@@ -195,6 +255,18 @@ std::string driftTable(const ResultIndex& idx, const std::string& category) {
 
 }  // namespace
 
+std::string evaluationSet(const std::string& category) {
+  if (category == "identity") return "identity";
+  if (category.rfind("sweep_", 0) == 0) return "range sweeps";
+  if (category.rfind("mocap_", 0) == 0) return "motion capture";
+  if (category == "coverage") return "pose coverage";
+  return "named motions";
+}
+
+std::string evaluationSetTableMarkdown(const std::vector<MethodResult>& results) {
+  return setTable(ResultIndex(results));
+}
+
 std::vector<MethodResult> pooledOverCategories(const std::vector<MethodResult>& results) {
   ResultIndex idx(results);
   std::vector<MethodResult> pooled;
@@ -222,6 +294,7 @@ std::string resultsMarkdown(const std::vector<MethodResult>& results) {
   for (const std::string& c : idx.categories()) out += categoryTable(idx, c) + "\n";
   out += categoryTable(idx, kAll) + "\n";
   out += combinedTable(idx);
+  if (std::string sets = setTable(idx); !sets.empty()) out += "\n" + sets;
   return out;
 }
 
@@ -230,19 +303,21 @@ std::string resultsCsv(const std::vector<MethodResult>& results) {
   std::ostringstream out;
   out << "method,category,sequences,frames,l2v_cm,l2j,l2n_deg,jitter_ratio,jitter_pred_cm,"
          "jitter_gt_cm,normal_samples,degenerate_normals\n";
+  std::vector<const MethodResult*> rows;
   for (const std::string& m : idx.methods())
-    for (const MethodResult* r : idx.rowsOf(m)) {
-      const MetricValues& v = r->values;
-      const bool any = v.frames > 0;
-      out << csvField(r->method) << ',' << csvField(r->category) << ',' << r->sequences << ','
-          << r->frames << ',' << (any ? precise(v.l2v_cm) : "") << ','
-          << (any ? precise(v.l2j) : "") << ','
-          << (v.normalSamples > 0 ? precise(v.l2n_deg) : "") << ','
-          << (v.jitterRatio ? precise(*v.jitterRatio) : "") << ','
-          << (v.jitterSamples > 0 ? precise(v.jitterPred_cm) : "") << ','
-          << (v.jitterSamples > 0 ? precise(v.jitterGt_cm) : "") << ',' << v.normalSamples << ','
-          << v.degenerateNormals << '\n';
-    }
+    for (const MethodResult* r : idx.rowsOf(m)) rows.push_back(r);
+  const std::vector<MethodResult> sets = pooledBySet(idx);
+  for (const MethodResult& r : sets) rows.push_back(&r);
+  for (const MethodResult* r : rows) {
+    const MetricValues& v = r->values;
+    const bool any = v.frames > 0;
+    out << csvField(r->method) << ',' << csvField(r->category) << ',' << r->sequences << ',' << r->frames << ','
+        << (any ? precise(v.l2v_cm) : "") << ',' << (any ? precise(v.l2j) : "") << ','
+        << (v.normalSamples > 0 ? precise(v.l2n_deg) : "") << ',' << (v.jitterRatio ? precise(*v.jitterRatio) : "")
+        << ',' << (v.jitterSamples > 0 ? precise(v.jitterPred_cm) : "") << ','
+        << (v.jitterSamples > 0 ? precise(v.jitterGt_cm) : "") << ',' << v.normalSamples << ','
+        << v.degenerateNormals << '\n';
+  }
   return out.str();
 }
 

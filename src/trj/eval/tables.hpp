@@ -27,6 +27,18 @@ struct MethodResult {
   MetricValues values;
 };
 
+/// The evaluation set a category belongs to, for the "by evaluation set" table:
+/// "identity" (the rest pose held still), "range sweeps" (sweep_*), "motion
+/// capture" (mocap_*: BVH clips on the built-in bodies), "pose coverage"
+/// (coverage) and "named motions" (everything else: the procedural motions, or
+/// AMASS categories).
+std::string evaluationSet(const std::string& category);
+
+/// Rows = methods, one column per evaluation set present (in the order above), each
+/// cell "L2-V / L2-J / L2-N / jitter ratio" pooled over the set's categories
+/// (frame-weighted, as "all"). Throws as the other tables do.
+std::string evaluationSetTableMarkdown(const std::vector<MethodResult>& results);
+
 /// Each method's results pooled over its categories, with category "all", in
 /// method order. Throws InputError as the table functions do for bad results.
 std::vector<MethodResult> pooledOverCategories(const std::vector<MethodResult>& results);
@@ -49,12 +61,15 @@ std::string driftTableMarkdown(const std::vector<MethodResult>& results,
                                const std::string& category = "all");
 
 /// What `trj eval` prints: the table of every category, then the "all" table, then the
-/// combined table. Throws as above.
+/// combined table, then (when a category is not of the "named motions" set) the
+/// table by evaluation set. Throws as above.
 std::string resultsMarkdown(const std::vector<MethodResult>& results);
 
 /// One row per method and category (its categories, then "all"), with the header
 /// method,category,sequences,frames,l2v_cm,l2j,l2n_deg,jitter_ratio,jitter_pred_cm,
 /// jitter_gt_cm,normal_samples,degenerate_normals
+/// followed, when the results span an evaluation set other than "named motions", by
+/// one row per method and set with category "set:<set name>".
 /// Fields are quoted as RFC 4180 asks when they hold a comma, quote or line break.
 /// Throws as above.
 std::string resultsCsv(const std::vector<MethodResult>& results);

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cctype>
 
+#include "trj/config/json_config.hpp"  // didYouMean
 #include "trj/core/error.hpp"
+#include "trj/io/dataset.hpp"
 #include "trj/io/obj.hpp"
 #include "trj/io/pc2.hpp"
 
@@ -44,6 +46,31 @@ AnimatedMesh stillPanel(const Mesh& mesh, const std::string& label) {
   p.frames = {mesh.V};
   p.label = label;
   return p;
+}
+
+AnimatedMesh datasetPanel(const std::string& folder, const std::string& sequence, bool withTrans,
+                          const std::string& label) {
+  Dataset d = openDataset(folder);
+  std::vector<std::string> names;
+  int index = -1;
+  for (size_t i = 0; i < d.sequences.size(); ++i) {
+    names.push_back(d.sequences[i].name);
+    if (d.sequences[i].name == sequence) index = int(i);
+  }
+  if (index < 0) {
+    std::string hint = didYouMean(sequence, names);
+    throw InputError(folder, "no sequence named '" + sequence + "'" + (hint.empty() ? "" : ", did you mean '" + hint + "'?"));
+  }
+  Sequence s = loadSequence(d, index);
+  AnimatedMesh panel;
+  panel.F = s.rest.F;
+  panel.label = label.empty() ? sequence : label;
+  for (int t = 0; t < s.frames(); ++t) {
+    Vertices X = s.frame(t);
+    if (withTrans) X.rowwise() += s.trans.row(t);
+    panel.frames.push_back(std::move(X));
+  }
+  return panel;
 }
 
 AnimatedMesh pc2Panel(const Mesh& mesh, const std::string& meshName, const std::string& pc2Path,

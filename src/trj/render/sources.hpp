@@ -19,6 +19,13 @@ AnimatedMesh stillPanel(const Mesh& mesh, const std::string& label = "");
 AnimatedMesh pc2Panel(const Mesh& mesh, const std::string& meshName, const std::string& pc2Path,
                       const std::string& label = "");
 
+/// The ground truth of the dataset sequence named `sequence` in the dataset folder
+/// `dataset` (io/dataset.hpp), in the networks' canonical frame, with the removed
+/// root translation put back when `withTrans` so that travel shows. Throws
+/// InputError naming the dataset when it has no such sequence (with a hint).
+AnimatedMesh datasetPanel(const std::string& dataset, const std::string& sequence, bool withTrans = true,
+                          const std::string& label = "");
+
 /// The files matching a shell pattern (`*`, `?`, `[...]`), sorted so that embedded
 /// numbers compare by value ("f2.obj" before "f10.obj"). Throws InputError naming
 /// the pattern when nothing matches.

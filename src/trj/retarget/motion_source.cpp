@@ -5,22 +5,13 @@
 #include "trj/body/amass.hpp"
 #include "trj/body/body_model.hpp"
 #include "trj/body/bvh_to_smpl.hpp"
-#include "trj/body/procedural_motion.hpp"
+#include "trj/body/pose_coverage.hpp"
 #include "trj/core/error.hpp"
 #include "trj/io/bvh.hpp"
 
 namespace fs = std::filesystem;
 
 namespace trj {
-
-std::string defaultJointMapPath() {
-  // Next to the working directory's checkout first, then the source tree trj was built from.
-  for (const fs::path& p : {fs::path("configs/joint_maps/cmu.json"), fs::path(TRJ_SOURCE_DIR) / "configs/joint_maps/cmu.json"}) {
-    std::error_code ec;
-    if (fs::exists(p, ec)) return p.string();
-  }
-  return (fs::path(TRJ_SOURCE_DIR) / "configs/joint_maps/cmu.json").string();
-}
 
 namespace {
 void cut(Motion& m, int frames) {
@@ -33,16 +24,12 @@ void cut(Motion& m, int frames) {
 
 Motion loadSourceMotion(const std::string& spec, const MotionSourceOptions& o) {
   std::string name = spec.rfind("builtin:", 0) == 0 ? spec.substr(8) : spec;
-  auto names = proceduralMotionNames();
   std::string ext = fs::path(spec).extension().string();
   for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
   Motion m;
-  if (std::find(names.begin(), names.end(), name) != names.end() || spec.rfind("builtin:", 0) == 0) {
-    ProceduralMotionOptions po;
-    po.frames = o.frames > 0 ? o.frames : 150;
-    po.fps = o.fps;
-    po.seed = o.seed;
-    m = makeProceduralMotion(name, po);  // InputError lists the valid names
+  if (isBuiltinMotion(name) || spec.rfind("builtin:", 0) == 0) {
+    // InputError lists the valid names.
+    m = makeBuiltinMotion(name, o.frames > 0 ? o.frames : 150, o.fps, o.seed);
   } else if (ext == ".npz") {
     m = loadAmass(spec);
     Eigen::Vector3d root = o.restJoints.rows() > 0 ? Eigen::Vector3d(o.restJoints.row(0).transpose()) : Eigen::Vector3d::Zero();
@@ -59,7 +46,7 @@ Motion loadSourceMotion(const std::string& spec, const MotionSourceOptions& o) {
     cut(m, o.frames);
   } else {
     std::string list;
-    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    for (const auto& n : builtinMotionNames()) list += (list.empty() ? "" : ", ") + n;
     throw InputError(spec, "not a motion: expected an AMASS .npz, a .bvh or a built-in motion (" + list + ")");
   }
   if (m.numFrames() < 1) throw InputError(spec, "motion has no frames");

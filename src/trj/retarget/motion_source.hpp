@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string>
 
+#include "trj/body/bvh_to_smpl.hpp"  // defaultJointMapPath
 #include "trj/body/motion.hpp"
 
 namespace trj {
@@ -23,8 +24,5 @@ struct MotionSourceOptions {
 /// Loads `spec`. Throws InputError naming the file (or listing the built-in names)
 /// when it cannot be read or mapped onto the training skeleton.
 Motion loadSourceMotion(const std::string& spec, const MotionSourceOptions& options);
-
-/// The joint map shipped with trj for CMU's BVH skeleton (path of the file).
-std::string defaultJointMapPath();
 
 }  // namespace trj

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 
+#include "trj/body/pose_coverage.hpp"
 #include "trj/body/pose_features.hpp"
 #include "trj/body/rotation.hpp"
 #include "trj/core/atomic_file.hpp"
@@ -57,8 +58,60 @@ std::vector<int> rootAnchor(const TargetMesh& t, const Eigen::RowVector3d& root)
 
 }  // namespace
 
-std::vector<nlohmann::json> retarget(const RetargetConfig& cfg, bool progress) {
-  if (cfg.checkpoint.empty()) throw InputError("retarget", "no checkpoint given (--checkpoint or key 'checkpoint')");
+std::string shippedGeneralModel() {
+  for (const fs::path& p : {fs::path("models/general/trj.pt"), fs::path(TRJ_SOURCE_DIR) / "models/general/trj.pt"}) {
+    std::error_code ec;
+    if (fs::exists(p, ec)) return p.string();
+  }
+  return (fs::path(TRJ_SOURCE_DIR) / "models/general/trj.pt").string();
+}
+
+CheckpointChoice chooseCheckpoint(const std::vector<std::string>& candidates, const std::string& motion) {
+  if (candidates.empty()) throw InputError("retarget", "no checkpoint to choose from");
+  const std::string name = motion.rfind("builtin:", 0) == 0 ? motion.substr(8) : motion;
+  const bool builtin = isBuiltinMotion(name);
+  std::vector<std::vector<std::string>> categories;
+  for (const auto& c : candidates) categories.push_back(loadCheckpoint(c).config.data.categories);
+  auto list = [](const std::vector<std::string>& v) {
+    std::string out;
+    for (const auto& x : v) out += (out.empty() ? "" : ", ") + x;
+    return out;
+  };
+  int best = -1;
+  if (builtin)
+    for (size_t i = 0; i < candidates.size(); ++i)
+      if (std::find(categories[i].begin(), categories[i].end(), name) != categories[i].end() &&
+          (best < 0 || categories[i].size() < categories[size_t(best)].size()))
+        best = int(i);
+  if (best >= 0) return {candidates[size_t(best)], "trained on the motion's category '" + name + "'", false};
+  for (size_t i = 0; i < candidates.size(); ++i)
+    if (categories[i].empty())
+      return {candidates[i],
+              std::string("a general model (trained on every category), for ") +
+                  (builtin ? "'" + name + "', which no candidate was trained on alone" : "a motion that is not a built-in category"),
+              false};
+  return {candidates[0],
+          "trained on " + list(categories[0]) + " only: a motion outside those may come out as one of them; "
+          "give a general model (" + shippedGeneralModel() + ") among the checkpoints",
+          true};
+}
+
+std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress) {
+  RetargetConfig cfg = cfgIn;
+  std::vector<std::string> candidates;
+  if (!cfg.checkpoint.empty()) candidates.push_back(cfg.checkpoint);
+  candidates.insert(candidates.end(), cfg.checkpoints.begin(), cfg.checkpoints.end());
+  if (candidates.empty()) {
+    const std::string shipped = shippedGeneralModel();
+    std::error_code ec;
+    if (!fs::exists(shipped, ec))
+      throw InputError("retarget", "no checkpoint given (--checkpoint or key 'checkpoint') and no shipped general model at " + shipped);
+    candidates.push_back(shipped);
+  }
+  const CheckpointChoice choice = chooseCheckpoint(candidates, cfg.motion);
+  cfg.checkpoint = choice.path;
+  if (choice.warning) spdlog::warn("retarget: {}: {}", choice.path, choice.reason);
+  else if (candidates.size() > 1 || cfgIn.checkpoint.empty()) spdlog::info("retarget: using {} ({})", choice.path, choice.reason);
   if (cfg.meshes.empty()) throw InputError("retarget", "no target mesh given (--mesh or key 'meshes')");
   std::vector<std::string> meshPaths = expandGlobs(cfg.meshes, "mesh file");
   // Each mesh gets <out>/<file name>: two meshes with one name would overwrite each other.
@@ -221,6 +274,7 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfg, bool progress) {
                              {"frames_per_second", T / std::max(1e-9, animateSeconds)},
                              {"total", seconds(tm)}}},
         {"checkpoint", cfg.checkpoint},
+        {"checkpoint_choice", choice.reason},
         {"config", configToJson(cfg)}};
     writeFileAtomic((dir / "summary.json").string(), summary.dump(2) + "\n");
     cleanup.armed = false;

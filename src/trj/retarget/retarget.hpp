@@ -20,6 +20,25 @@
 
 namespace trj {
 
+/// The general model shipped with trj: models/general/trj.pt below the working
+/// directory, else in the source tree trj was built from (the path is returned
+/// even when neither exists).
+std::string shippedGeneralModel();
+
+/// Which checkpoint animates `motion` (a built-in name, "builtin:<name>" or a
+/// file). A checkpoint's categories are its training config's data.categories
+/// (empty: every category of its dataset, a general model). The choice: among the
+/// candidates trained on the motion's built-in category, the one with the fewest
+/// categories; otherwise (a file, or a category none was trained on) the first
+/// general one; otherwise the first candidate, with a warning in `reason`.
+/// Throws InputError for an empty list or an unreadable checkpoint.
+struct CheckpointChoice {
+  std::string path;
+  std::string reason;     ///< one line: why this one
+  bool warning = false;   ///< the motion lies outside what the chosen model was trained on
+};
+CheckpointChoice chooseCheckpoint(const std::vector<std::string>& candidates, const std::string& motion);
+
 /// Runs the whole retarget and returns one summary per mesh. Throws InputError for
 /// unreadable inputs (checkpoint, motion, meshes: the first bad mesh stops the run
 /// before any output is written for it), RuntimeFailure for failures while solving

@@ -263,6 +263,9 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
       const int64_t T = seq.frames(), w0 = windowCursor * mc.window;
       const int64_t W = std::min<int64_t>(mc.window, T - w0);
       optimizer.zero_grad();
+      if (cfg.optim.schedule == "cosine")  // from lr at step 0 to min_lr at the last step
+        setLr(optimizer, cfg.optim.min_lr + (cfg.optim.lr - cfg.optim.min_lr) * 0.5 *
+                                                (1 + std::cos(M_PI * double(step) / double(std::max<int64_t>(1, totalSteps)))));
       const std::string stopped = "; training stopped, the last good checkpoint is " + latest;
       WindowOutput out;
       try {
@@ -343,7 +346,7 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
       epochVertex = epochTotal = 0;
       epochWindows = 0;
       result.epochs = epoch;
-      bool improved = meanVertex < bestLoss;
+      bool improved = meanVertex < bestLoss && cfg.optim.schedule != "cosine";
       if (improved) bestLoss = meanVertex;
       checkpoint(latest);
       if (improved) checkpoint(best);
@@ -353,6 +356,8 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
       }
     }
   }
+  // With a schedule that anneals to the end, the last model is the one trained for.
+  if (!result.interrupted && cfg.optim.schedule == "cosine" && step > 0) checkpoint(best);
   progress.finish();
   std::signal(SIGINT, previousHandler);
   metrics.close();
