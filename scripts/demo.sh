@@ -1,14 +1,19 @@
 #!/usr/bin/env bash
 # The main job on built-in data, from a fresh machine: installs what is missing,
 # builds, then
-#   1. makes the demo dataset, trains NJF(M_t), TRJ (NJF plus its residual),
-#      NJF(M_t) with TRJ's extra steps and VertexODE on each of its motions (jump,
-#      hop, dance), evaluates them on held-out body shapes and prints the table
-#                                                      (trj experiment)
-#   2. retargets the built-in dance onto an unseen built-in body and a non-humanoid
+#   1. evaluates the shipped general model (models/general/, trained by
+#      scripts/train-general.sh on every named motion plus pose coverage) on
+#      held-out bodies by evaluation set: the rest pose, range sweeps, the CMU clip
+#      (when ../shared/data has it) and the named motions   (trj make-dataset, trj eval)
+#   2. makes the demo dataset, trains NJF(M_t), TRJ (NJF plus its residual),
+#      NJF(M_t) with TRJ's extra steps, VertexODE, and the same NJF(M_t) and TRJ
+#      started from the general model, on each of its motions (jump, hop, dance),
+#      evaluates them on held-out body shapes and prints the table (trj experiment)
+#   3. retargets the built-in dance onto an unseen built-in body and a non-humanoid
 #      pawn (and onto ../shared/data's human and cow when they are there), with
 #      the dance model and previews                    (trj retarget)
-#   3. retargets the CMU hop clip with the hop model when ../shared/data has it.
+#   4. retargets the CMU clip when ../shared/data has it: trj picks the general
+#      model, since the clip is not a built-in category.
 # Re-running skips the finished steps. Outputs: runs/demo/ and out/demo/.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -19,6 +24,12 @@ shared="$here/../shared/data"
 out=out/demo
 start=$(date +%s)
 
+# 1. The general model on what a user cares about.
+# (Remade every run, in a few seconds, so that the CMU clip is in it when ../shared is.)
+"$trj" make-dataset --config configs/dataset-general.json --out runs/demo/general-data --overwrite
+"$trj" eval --config configs/eval-general.json
+
+# 2. Per category, from scratch and from the general model.
 "$trj" experiment --config configs/experiments/demo.json
 
 mkdir -p "$out/meshes"
@@ -36,11 +47,15 @@ if [ -f "$shared/motions/cmu_131_03.bvh" ]; then
     if [ -f "$shared/meshes/$m.obj" ]; then bvh_meshes+=(--mesh "$shared/meshes/$m.obj"); fi
   done
   bvh_meshes+=(--mesh "$out/meshes/unseen_body.obj")
-  "$trj" retarget --checkpoint runs/demo/demo-hop/checkpoints/best.pt --motion "$shared/motions/cmu_131_03.bvh" "${bvh_meshes[@]}" \
-    --out "$out/retarget-cmu" --preview
+  # Given the hop model and the general one, trj uses the general model: the clip
+  # is not a built-in category.
+  "$trj" retarget --checkpoint runs/demo/demo-hop/checkpoints/best.pt --checkpoint models/general/trj.pt \
+    --motion "$shared/motions/cmu_131_03.bvh" "${bvh_meshes[@]}" --out "$out/retarget-cmu" --preview
 fi
 
 echo
-echo "Evaluation on held-out body shapes: runs/demo/results/metrics.md"
-echo "Contact sheets: runs/demo/results/*/preview/*/contact_sheet.png, $out/retarget-*/*/preview/contact_sheet.png"
+echo "The general model by evaluation set: runs/demo/results-general/metrics.md"
+echo "Per category, on held-out body shapes: runs/demo/results/metrics.md"
+echo "Contact sheets: runs/demo/results-general/preview/*/contact_sheet.png, runs/demo/results/*/preview/*/contact_sheet.png,"
+echo "  $out/retarget-*/*/preview/contact_sheet.png"
 echo "Main job took $(( $(date +%s) - start )) s."

@@ -156,3 +156,26 @@ TEST(Model, FaceChunkedEncodersAtInferenceMatchTheGraphForward) {
   torch::Tensor b = model->forwardWindow(features, poses, betas, 1.0 / 30, s2).J;
   EXPECT_TRUE(torch::allclose(a, b, 1e-5, 1e-6));
 }
+
+TEST(Model, RestAnchorGivesTheRestJacobiansAtTheRestPose) {
+  Fixture f("njf");
+  f.config.rest_anchor = true;
+  torch::manual_seed(3);
+  TrjModel model(f.config, 6);
+  torch::NoGradGuard g;
+  torch::Tensor poses = torch::zeros({4, 6});
+  poses[2] = torch::randn({6});
+  auto posing = [&](TrjModel& m) {
+    SequenceState s = m->startSequence(f.features);
+    return m->forwardWindow(f.features, poses, torch::zeros({10}), 1.0 / 30, s).posing;
+  };
+  torch::Tensor JP = posing(model);
+  EXPECT_TRUE(torch::allclose(JP[0], f.features.J0, 0, 1e-6));
+  EXPECT_TRUE(torch::allclose(JP[3], f.features.J0, 0, 1e-6));
+  EXPECT_GT((JP[2] - f.features.J0).abs().max().item<double>(), 1e-4) << "other poses still deform";
+  // Without the anchor, an untrained network's rest pose is not J0.
+  f.config.rest_anchor = false;
+  torch::manual_seed(3);
+  TrjModel plain(f.config, 6);
+  EXPECT_GT((posing(plain)[0] - f.features.J0).abs().max().item<double>(), 1e-4);
+}

@@ -86,8 +86,8 @@ TEST(CoverageMotion, ReproducibleBySeedAndStartsAtRest) {
 }
 
 TEST(CoverageMotion, SmoothInTime) {
-  // No joint turns by more than 20 degrees between two frames at 30 fps (600 deg/s,
-  // a fast throw; the fastest key-to-key moves reach about 450), and the root does
+  // No joint turns by more than 25 degrees between two frames at 30 fps (750 deg/s; a
+  // shoulder's full twist in half a second reaches about 600), and the root does
   // not jump: under 15 cm a frame. The vertical placement follows the lowest contact
   // point without inertia, so when the supporting contact changes quickly (a knee
   // swinging below the stance foot) the root moves by up to about 11 cm a frame.
@@ -99,7 +99,7 @@ TEST(CoverageMotion, SmoothInTime) {
     for (int t = 1; t < m.numFrames(); ++t) {
       for (int j = 0; j < 24; ++j) {
         Eigen::AngleAxisd d(rot(m, t - 1, j).transpose() * rot(m, t, j));
-        ASSERT_LT(d.angle(), 20 * kDeg) << "seed " << seed << " frame " << t << " joint " << j;
+        ASSERT_LT(d.angle(), 25 * kDeg) << "seed " << seed << " frame " << t << " joint " << j;
       }
       ASSERT_LT((m.trans.row(t) - m.trans.row(t - 1)).norm(), 0.15) << "seed " << seed << " frame " << t;
     }
@@ -402,5 +402,12 @@ TEST(MakeDatasetCoverage, ConfigRejectsUnknownMotionsWithAHint) {
     FAIL() << "no error";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("sweep_knee"), std::string::npos) << e.what();
+  }
+  j["builtin"] = {{"categories", {"hop", "identity"}}, {"test_categories", {"identity"}}};
+  try {
+    parseConfig<MakeDatasetConfig>(j, "ds.json");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("builtin.test_categories"), std::string::npos) << e.what();
   }
 }

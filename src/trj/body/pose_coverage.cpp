@@ -38,19 +38,22 @@ class Rng {
 // extension 20-30, abduction 45, rotation 40-45; knee flexion 135-150; shoulder
 // elevation 180 counting the shoulder girdle, horizontal adduction 130 from the
 // T-pose; elbow 145-150; trunk flexion 80-90, extension 25-30, lateral flexion 35,
-// rotation 45; cervical flexion 45-50, extension 60, lateral 45, rotation 70-80),
+// rotation 45; cervical flexion 45-50, extension 60, lateral 45, rotation 70-80,
+// spread over SMPL's neck and head joints, which mocap converts independently;
+// shoulder internal rotation 70, external 90, taken as +-90 about the arm),
 // kept a little inside them where the built-in body's skinning folds badly.
 const std::vector<JointRange>& jointRanges() {
   static const std::vector<JointRange> ranges = {
       {"spine", false, {"spine1", "spine2", "spine3"},
        {{"lean", -30, 90}, {"bend", -40, 40}, {"twist", -45, 45}}},
-      {"neck", false, {"neck", "head"}, {{"flex", -45, 55}, {"bend", -40, 40}, {"turn", -75, 75}}},
+      {"neck", false, {"neck"}, {{"flex", -40, 50}, {"bend", -35, 35}, {"turn", -60, 60}}},
+      {"head", false, {"head"}, {{"flex", -30, 30}, {"bend", -25, 25}, {"turn", -40, 40}}},
       {"hip", true, {"left_hip"}, {{"flex", -25, 120}, {"abduct", -25, 50}, {"twist", -40, 40}}},
       {"knee", true, {"left_knee"}, {{"flex", 0, 145}}},
       {"ankle", true, {"left_ankle"}, {{"plantar", -25, 45}, {"roll", -25, 25}}},
       {"toes", true, {"left_foot"}, {{"flex", -35, 30}}},
       {"collar", true, {"left_collar"}, {{"elevate", -10, 30}, {"protract", -20, 25}}},
-      {"shoulder", true, {"left_shoulder"}, {{"elevate", -80, 90}, {"forward", -40, 130}, {"twist", -70, 70}}},
+      {"shoulder", true, {"left_shoulder"}, {{"elevate", -80, 90}, {"forward", -40, 130}, {"twist", -90, 90}}},
       {"elbow", true, {"left_elbow"}, {{"flex", 0, 145}}},
       {"wrist", true, {"left_wrist"}, {{"flex", -70, 70}, {"deviate", -25, 30}, {"twist", -80, 80}}},
   };
@@ -113,8 +116,8 @@ Eigen::VectorXd anatomicalPose(const Eigen::VectorXd& a) {
   R.fill(Eigen::Matrix3d::Identity());
   auto v = [&](const std::string& key, int i) { return a[L.at(key) + i]; };
   setSpine(R, v("spine", 0), v("spine", 1), v("spine", 2));
-  R[neck] = spineRot(0.5 * v("neck", 0), 0.5 * v("neck", 1), 0.5 * v("neck", 2));
-  R[head] = spineRot(0.5 * v("neck", 0), 0.5 * v("neck", 1), 0.5 * v("neck", 2));
+  R[neck] = spineRot(v("neck", 0), v("neck", 1), v("neck", 2));
+  R[head] = spineRot(v("head", 0), v("head", 1), v("head", 2));
   for (const Side* s : {&kLeft, &kRight}) {
     const std::string side = s->sg > 0 ? ".left" : ".right";
     R[s->hip] = hipRot(*s, v("hip" + side, 0), v("hip" + side, 1), v("hip" + side, 2));
@@ -166,15 +169,15 @@ const std::vector<std::pair<const char*, std::vector<TemplateAngle>>>& templates
       {"reach_up", {{"shoulder.left", 0, 88}, {"shoulder.left", 1, 30}, {"collar.left", 0, 30},
                     {"shoulder.right", 0, -75}, {"spine", 1, -15}}},
       {"hand_to_head", {{"shoulder.left", 0, 20}, {"shoulder.left", 1, 60}, {"elbow.left", 0, 140},
-                        {"shoulder.left", 2, -40}, {"neck", 1, 15}}},
+                        {"shoulder.left", 2, -40}, {"neck", 1, 15}, {"head", 1, 10}}},
       {"bend_forward", {{"spine", 0, 85}, {"hip.left", 0, 40}, {"hip.right", 0, 40}, {"shoulder.left", 0, -75},
                         {"shoulder.right", 0, -75}, {"neck", 0, 20}}},
       {"bend_back", {{"spine", 0, -28}, {"neck", 0, -40}, {"shoulder.left", 0, 40}, {"shoulder.right", 0, 40}}},
       {"side_bend", {{"spine", 1, 38}, {"shoulder.right", 0, 80}, {"shoulder.left", 0, -70}, {"neck", 1, 20}}},
       {"twist", {{"spine", 2, 45}, {"neck", 2, 40}, {"shoulder.left", 1, 70}, {"shoulder.right", 1, -20},
                  {"elbow.left", 0, 80}, {"elbow.right", 0, 80}}},
-      {"head_turn", {{"neck", 2, 72}, {"neck", 0, 15}}},
-      {"look_up", {{"neck", 0, -42}, {"spine", 0, -10}}},
+      {"head_turn", {{"neck", 2, 55}, {"head", 2, 35}, {"neck", 0, 15}}},
+      {"look_up", {{"neck", 0, -38}, {"head", 0, -25}, {"spine", 0, -10}}},
   };
   return t;
 }

@@ -15,7 +15,7 @@
 //    or takes a new one drawn uniformly within its limits; each degree of freedom
 //    moves through its key values along a monotone cubic (C1, never overshooting a
 //    key, so never leaving the limits). The sequence starts at rest.
-//  - "sweep_<group>" (sweep_spine, sweep_neck, sweep_hip, ...): one joint group's
+//  - "sweep_<group>" (sweep_spine, sweep_neck, sweep_head, sweep_hip, ...): one joint group's
 //    degrees of freedom, one after another, from rest to the lower limit, to the
 //    upper limit and back (left side, then right side), the rest of the body at rest.
 //  - "identity": the rest pose held still.
@@ -38,8 +38,7 @@ struct DofRange {
 };
 
 /// A joint group: one joint per side (hip, knee, ... listed once, applied to both
-/// sides), or several joints sharing one set of angles (the spine's three joints,
-/// the neck and head).
+/// sides), or several joints sharing one set of angles (the spine's three joints).
 struct JointRange {
   std::string name;              ///< "hip", "spine", ...
   bool sided = false;            ///< a left and a right copy (SMPL's left_/right_ joints)

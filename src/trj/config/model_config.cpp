@@ -37,6 +37,7 @@ void ModelConfig::visit(ConfigVisitor& v) {
   v.field("beta_hidden", beta_hidden, "BetaFC hidden width", Range{1, 4096});
   v.field("beta_out", beta_out, "BetaFC output width", Range{1, 4096});
   v.field("time_frequencies", time_frequencies, "time encoding frequencies", Range{0, 32});
+  v.field("rest_anchor", rest_anchor, "f_P predicts Delta(pose) - Delta(rest): the rest pose gives J0 exactly");
   v.field("beta_predictor", beta_predictor, "train the beta-predictor");
   v.field("beta_predictor_hidden", beta_predictor_hidden, "beta-predictor widths");
   v.field("output_init_gain", output_init_gain, "xavier gain of the last layers", positive());

@@ -42,6 +42,13 @@ struct ModelConfig {
   std::string pose = "euler";  ///< joint angles fed to the networks: "euler" (paper, XYZ
                                ///< relative to the parent), "axis_angle" (release) or
                                ///< "rotation_6d" (continuous; body/pose_features.hpp)
+  /// f_P predicts Delta(pose) - Delta(rest pose) instead of Delta(pose), so the rest
+  /// pose gives the rest mesh's J0 exactly, whatever the body. Off in the paper and
+  /// the release, and off by default: measured on the general model's data
+  /// (docs/motions.md), it trained far more slowly (mean vertex loss 0.012 against
+  /// 0.003 after 20,000 steps; validation L2-V on coverage 9.3 against 4.1 cm),
+  /// while the plain network already keeps the rest pose within 0.6 cm.
+  bool rest_anchor = false;
   int jac_hidden = 64, jac_out = 32;           ///< JacFC 9 -> 64 -> 32
   std::vector<int> posing_hidden{512, 256, 128};
   std::vector<int> residual_hidden{512, 256};

@@ -77,6 +77,10 @@ void BuiltinSourceConfig::visit(ConfigVisitor& v) {
         throw InputError(v.origin(), "key '" + v.fullKey("categories") + "': unknown motion '" + c + "' (one of " + list + ")" +
                                          (hint.empty() ? "" : ", did you mean '" + hint + "'?"));
       }
+    for (const auto& c : test_categories)
+      if (std::find(categories.begin(), categories.end(), c) != categories.end())
+        throw InputError(v.origin(), "key '" + v.fullKey("test_categories") + "': '" + c +
+                                         "' is also in '" + v.fullKey("categories") + "' (a motion is either trained on or held out)");
     if (categories.empty() && bvh.train.empty() && bvh.test.empty())
       throw InputError(v.origin(), "key '" + v.fullKey("categories") + "' is empty and there are no BVH clips");
   }

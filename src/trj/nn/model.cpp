@@ -89,8 +89,12 @@ torch::Tensor TrjModelImpl::posingJacobians(const MeshFeatures& mesh, const torc
   torch::Tensor faceTerm = posingIn_.part(0, jacFC_->forward(mesh.J0)) +
                            posingIn_.part(1, faceFeatures(mesh)) + posingIn_.bias();   // (F, h)
   torch::Tensor poseTerm = posingIn_.part(2, poses);                                     // (W, h)
+  // rest_anchor: Delta(p) - Delta(rest), so that the rest pose gives J0 exactly. Every
+  // pose representation is zero at rest, so the rest frame's pose term is zero.
+  torch::Tensor restDelta = config_.rest_anchor ? posing_->forwardFromFirst(faceTerm) : torch::Tensor();  // (F, 9)
   return chunked(poseTerm, 0, framesPerChunk(mesh.numFaces()), [&](const torch::Tensor& p) {
-    return mesh.J0 + posing_->forwardFromFirst(faceTerm.unsqueeze(0) + p.unsqueeze(1));  // J^P = J0 + Delta
+    torch::Tensor delta = posing_->forwardFromFirst(faceTerm.unsqueeze(0) + p.unsqueeze(1));
+    return mesh.J0 + (restDelta.defined() ? delta - restDelta.unsqueeze(0) : delta);  // J^P = J0 + Delta
   });
 }
 
