@@ -42,6 +42,18 @@ Eigen::Vector3d leftArm(const Motion& m, int t) {
   return G * Eigen::Vector3d::UnitX();
 }
 
+// Coverage motions of 192 frames for seeds 0 .. n-1.
+std::vector<Motion> coverageDraws(int n) {
+  std::vector<Motion> out;
+  for (int seed = 0; seed < n; ++seed) {
+    CoverageOptions o;
+    o.frames = 192;
+    o.seed = uint64_t(seed);
+    out.push_back(makeCoverageMotion("coverage", o));
+  }
+  return out;
+}
+
 double flexAngle(const Motion& m, int t, int joint) {  // rotation angle of a 1-DOF joint
   return m.poses.row(t).segment<3>(3 * joint).norm();
 }
@@ -91,11 +103,9 @@ TEST(CoverageMotion, SmoothInTime) {
   // not jump: under 15 cm a frame. The vertical placement follows the lowest contact
   // point without inertia, so when the supporting contact changes quickly (a knee
   // swinging below the stance foot) the root moves by up to about 11 cm a frame.
-  for (uint64_t seed = 0; seed < 10; ++seed) {
-    CoverageOptions o;
-    o.frames = 192;
-    o.seed = seed;
-    Motion m = makeCoverageMotion("coverage", o);
+  const std::vector<Motion> draws = coverageDraws(10);
+  for (size_t seed = 0; seed < draws.size(); ++seed) {
+    const Motion& m = draws[seed];
     for (int t = 1; t < m.numFrames(); ++t) {
       for (int j = 0; j < 24; ++j) {
         Eigen::AngleAxisd d(rot(m, t - 1, j).transpose() * rot(m, t, j));
@@ -111,11 +121,7 @@ TEST(CoverageMotion, ReachesTheRangesAndStaysInside) {
   // the rest pose; knees and elbows never beyond their limits.
   double armUp = -1, armAcross = -1, knee = 0, elbow = 0, hipFlex = 0, maxKnee = 0;
   int restFrames = 0;
-  for (uint64_t seed = 0; seed < 30; ++seed) {
-    CoverageOptions o;
-    o.frames = 192;
-    o.seed = seed;
-    Motion m = makeCoverageMotion("coverage", o);
+  for (const Motion& m : coverageDraws(30)) {
     for (int t = 0; t < m.numFrames(); ++t) {
       Eigen::Vector3d a = leftArm(m, t);
       armUp = std::max(armUp, a.y());
