@@ -1,7 +1,5 @@
 #include "trj/body/bvh_to_smpl.hpp"
 
-#include <filesystem>
-
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
@@ -10,19 +8,12 @@
 
 #include "trj/body/rotation.hpp"
 #include "trj/core/atomic_file.hpp"
+#include "trj/core/project_file.hpp"
 #include "trj/core/error.hpp"
 
 namespace trj {
 
-std::string defaultJointMapPath() {
-  namespace fs = std::filesystem;
-  // Next to the working directory's checkout first, then the source tree trj was built from.
-  for (const fs::path& p : {fs::path("configs/joint_maps/cmu.json"), fs::path(TRJ_SOURCE_DIR) / "configs/joint_maps/cmu.json"}) {
-    std::error_code ec;
-    if (fs::exists(p, ec)) return p.string();
-  }
-  return (fs::path(TRJ_SOURCE_DIR) / "configs/joint_maps/cmu.json").string();
-}
+std::string defaultJointMapPath() { return projectFile("configs/joint_maps/cmu.json"); }
 
 namespace {
 

@@ -13,6 +13,7 @@
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
 #include "trj/core/glob.hpp"
+#include "trj/core/project_file.hpp"
 #include "trj/io/gltf.hpp"
 #include "trj/io/obj.hpp"
 #include "trj/io/pc2.hpp"
@@ -58,13 +59,7 @@ std::vector<int> rootAnchor(const TargetMesh& t, const Eigen::RowVector3d& root)
 
 }  // namespace
 
-std::string shippedGeneralModel() {
-  for (const fs::path& p : {fs::path("models/general/trj.pt"), fs::path(TRJ_SOURCE_DIR) / "models/general/trj.pt"}) {
-    std::error_code ec;
-    if (fs::exists(p, ec)) return p.string();
-  }
-  return (fs::path(TRJ_SOURCE_DIR) / "models/general/trj.pt").string();
-}
+std::string shippedGeneralModel() { return projectFile("models/general/trj.pt"); }
 
 CheckpointChoice chooseCheckpoint(const std::vector<std::string>& candidates, const std::string& motion) {
   if (candidates.empty()) throw InputError("retarget", "no checkpoint to choose from");
