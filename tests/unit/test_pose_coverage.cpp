@@ -58,6 +58,10 @@ double flexAngle(const Motion& m, int t, int joint) {  // rotation angle of a 1-
   return m.poses.row(t).segment<3>(3 * joint).norm();
 }
 
+double forearmBend(const Motion& m, int t, int elbow) {  // the angle the forearm leaves the upper arm's line by
+  return std::acos(std::clamp((rot(m, t, elbow) * Eigen::Vector3d::UnitX()).x(), -1.0, 1.0));
+}
+
 }  // namespace
 
 TEST(JointRanges, EveryRangeHoldsTheRestPoseAndNamesExistingJoints) {
@@ -70,10 +74,30 @@ TEST(JointRanges, EveryRangeHoldsTheRestPoseAndNamesExistingJoints) {
       EXPECT_LT(d.lo, d.hi) << g.name << "." << d.name;
       EXPECT_LE(d.lo, 0) << g.name << "." << d.name;
       EXPECT_GE(d.hi, 0) << g.name << "." << d.name;
-      EXPECT_LE(d.hi - d.lo, 180) << g.name << "." << d.name;
+      // No joint turns further than half a turn; the shoulder's `forward` is
+      // scaled behind the shoulder line (below).
+      EXPECT_LE(d.hi - d.lo, g.name == "shoulder" && d.name == "forward" ? 250 : 180) << g.name << "." << d.name;
     }
   }
   EXPECT_EQ(sweepNames().size(), jointRanges().size());
+}
+
+TEST(JointRanges, ShoulderSwingsFurtherBehindTheLowerTheArm) {
+  EXPECT_EQ(shoulderAzimuth(0.0, 100 * kDeg), 100 * kDeg) << "in front: as given";
+  EXPECT_EQ(shoulderAzimuth(-90 * kDeg, 100 * kDeg), 100 * kDeg);
+  EXPECT_NEAR(shoulderAzimuth(0.0, -120 * kDeg) / kDeg, -40, 1e-9) << "a level arm: 40 degrees behind at most";
+  EXPECT_NEAR(shoulderAzimuth(60 * kDeg, -120 * kDeg) / kDeg, -40, 1e-9) << "a raised arm too";
+  EXPECT_NEAR(shoulderAzimuth(-90 * kDeg, -120 * kDeg) / kDeg, -180, 1e-9) << "a hanging arm: any direction";
+  // The shortest-swing chart: a hanging arm (85 degrees down) that changes its
+  // azimuth by 10 degrees moves by 10 cos(85) = 0.9 degrees and does not spin about
+  // itself: under 2 degrees in all (a chart that turned about the vertical first
+  // would spin it by 10).
+  for (double azim : {-170.0, -90.0, 0.0, 90.0}) {
+    Eigen::Matrix3d a = anatomy::shoulderDirRot(anatomy::kLeft, -85 * kDeg, azim * kDeg);
+    Eigen::Matrix3d b = anatomy::shoulderDirRot(anatomy::kLeft, -85 * kDeg, (azim + 10) * kDeg);
+    EXPECT_LT(Eigen::AngleAxisd(a.transpose() * b).angle() / kDeg, 2.0) << azim;
+    EXPECT_NEAR((a * Eigen::Vector3d::UnitX()).y(), -std::sin(85 * kDeg), 1e-12);
+  }
 }
 
 TEST(JointRanges, ZeroAnglesAreTheRestPose) {
@@ -94,7 +118,10 @@ TEST(CoverageMotion, ReproducibleBySeedAndStartsAtRest) {
   EXPECT_LT(a.poses.row(0).norm(), 1e-12);
   EXPECT_LT(a.trans.row(0).norm(), 1e-9);
   EXPECT_EQ(a.category, "coverage");
-  EXPECT_TRUE(a.poses.rightCols(6).isZero()) << "the hands stay at zero";
+  EXPECT_FALSE(a.poses.rightCols(6).isZero()) << "the hands move too";
+  for (int t = 0; t < a.numFrames(); ++t)
+    for (int j : {anatomy::l_hand, anatomy::r_hand})
+      EXPECT_LE(flexAngle(a, t, j) / kDeg, std::hypot(25.0, 20.0) + 1e-6) << "frame " << t;
 }
 
 TEST(CoverageMotion, SmoothInTime) {
@@ -128,7 +155,7 @@ TEST(CoverageMotion, ReachesTheRangesAndStaysInside) {
       armAcross = std::max(armAcross, -a.x());  // pointing to the body's right
       knee = std::max(knee, flexAngle(m, t, anatomy::l_knee));
       maxKnee = std::max(maxKnee, flexAngle(m, t, anatomy::r_knee));
-      elbow = std::max(elbow, flexAngle(m, t, anatomy::r_elbow));
+      elbow = std::max(elbow, forearmBend(m, t, anatomy::r_elbow));
       Eigen::Vector3d thigh = rot(m, t, anatomy::l_hip) * Eigen::Vector3d(0, -1, 0);
       hipFlex = std::max(hipFlex, std::atan2(thigh.z(), -thigh.y()));
       restFrames += m.poses.row(t).norm() < 0.05;
@@ -183,6 +210,25 @@ TEST(RangeSweeps, EachMovesOnlyItsJointsFromRestThroughBothLimits) {
   double most = 0;
   for (int t = 0; t < knee.numFrames(); ++t) most = std::max(most, flexAngle(knee, t, anatomy::l_knee));
   EXPECT_NEAR(most / kDeg, 145, 1e-6);
+  // The elbow's hinge-axis and twist sweeps bend the forearm to mid-range (72.5
+  // degrees) while they turn, so that they move it, and ease it back to straight.
+  Motion elbow = makeCoverageMotion("sweep_elbow");
+  double bent = 0;
+  for (int t = 0; t < elbow.numFrames(); ++t) bent = std::max(bent, forearmBend(elbow, t, anatomy::l_elbow));
+  EXPECT_NEAR(bent / kDeg, 145, 1e-6);
+  const int perDof = elbow.numFrames() / 6, mid = perDof + perDof / 2;  // the hinge-axis sweep's middle
+  EXPECT_NEAR(forearmBend(elbow, mid, anatomy::l_elbow) / kDeg, 72.5, 1e-6);
+}
+
+TEST(Anatomy, ElbowHingeAxisTiltsAboutTheUpperArm) {
+  // elbowRot(flex, axis) is a rotation by flex about Y turned by `axis` about X:
+  // the hinge of a mocap skeleton whose elbow frame differs from SMPL's.
+  const double flex = 80 * kDeg, axis = -29 * kDeg;
+  Eigen::Matrix3d expected = Eigen::AngleAxisd(-flex, Eigen::Vector3d(0, std::cos(axis), std::sin(axis))).toRotationMatrix();
+  EXPECT_LT((anatomy::elbowRot(anatomy::kLeft, flex, axis) - expected).norm(), 1e-12);
+  Eigen::Matrix3d mirrored = Eigen::AngleAxisd(flex, Eigen::Vector3d(0, std::cos(axis), -std::sin(axis))).toRotationMatrix();
+  EXPECT_LT((anatomy::elbowRot(anatomy::kRight, flex, axis) - mirrored).norm(), 1e-12);
+  EXPECT_LT((anatomy::elbowRot(anatomy::kLeft, flex) - anatomy::Ry(-flex)).norm(), 1e-15) << "axis 0 is SMPL's hinge";
 }
 
 TEST(IdentityMotion, IsTheRestPoseStandingStill) {

@@ -42,6 +42,18 @@ class Rng {
 // spread over SMPL's neck and head joints, which mocap converts independently;
 // shoulder internal rotation 70, external 90, taken as +-90 about the arm),
 // kept a little inside them where the built-in body's skinning folds badly.
+// The distal joints' ranges and the minor axes (ankle turn, toe turn, collar
+// twist, the elbow's hinge axis and twist, the hands) go beyond anatomy on
+// purpose: a mocap skeleton's joint frames differ from SMPL's, so its converted
+// angles carry offsets that no body makes (CMU 131_03 through the shipped joint
+// map: the elbow hinge 29 degrees off SMPL's, collars 5-14 degrees, hands 7,
+// ankles to 49 dorsiflexion, toes to 50, wrists 50 of deviation). A model that
+// never saw a joint move treats any such value as noise it was never taught.
+// The shoulder's `forward` swing behind the body (negative) is scaled by the arm's
+// elevation (shoulderAzimuth): its -120 reach -40 for a level arm and -180 for one
+// straight down,
+// since a hanging arm may lean behind the body in any direction (CMU 131_03's
+// walking arms hang 76-88 degrees down, 100-160 degrees behind the shoulder line).
 const std::vector<JointRange>& jointRanges() {
   static const std::vector<JointRange> ranges = {
       {"spine", false, {"spine1", "spine2", "spine3"},
@@ -50,12 +62,13 @@ const std::vector<JointRange>& jointRanges() {
       {"head", false, {"head"}, {{"flex", -30, 30}, {"bend", -25, 25}, {"turn", -40, 40}}},
       {"hip", true, {"left_hip"}, {{"flex", -25, 120}, {"abduct", -25, 50}, {"twist", -40, 40}}},
       {"knee", true, {"left_knee"}, {{"flex", 0, 145}}},
-      {"ankle", true, {"left_ankle"}, {{"plantar", -25, 45}, {"roll", -25, 25}}},
-      {"toes", true, {"left_foot"}, {{"flex", -35, 30}}},
-      {"collar", true, {"left_collar"}, {{"elevate", -10, 30}, {"protract", -20, 25}}},
-      {"shoulder", true, {"left_shoulder"}, {{"elevate", -80, 90}, {"forward", -40, 130}, {"twist", -90, 90}}},
-      {"elbow", true, {"left_elbow"}, {{"flex", 0, 145}}},
-      {"wrist", true, {"left_wrist"}, {{"flex", -70, 70}, {"deviate", -25, 30}, {"twist", -80, 80}}},
+      {"ankle", true, {"left_ankle"}, {{"plantar", -45, 45}, {"roll", -30, 30}, {"turn", -35, 35}}},
+      {"toes", true, {"left_foot"}, {{"flex", -45, 45}, {"turn", -20, 20}}},
+      {"collar", true, {"left_collar"}, {{"elevate", -10, 30}, {"protract", -20, 25}, {"twist", -15, 15}}},
+      {"shoulder", true, {"left_shoulder"}, {{"elevate", -90, 90}, {"forward", -120, 130}, {"twist", -90, 90}}},
+      {"elbow", true, {"left_elbow"}, {{"flex", 0, 145}, {"axis", -45, 45}, {"twist", -30, 30}}},
+      {"wrist", true, {"left_wrist"}, {{"flex", -75, 75}, {"deviate", -50, 50}, {"twist", -80, 80}}},
+      {"hand", true, {"left_hand"}, {{"flex", -25, 25}, {"deviate", -20, 20}}},
   };
   return ranges;
 }
@@ -109,6 +122,12 @@ void limits(Eigen::VectorXd& lo, Eigen::VectorXd& hi) {
 
 }  // namespace
 
+double shoulderAzimuth(double elevate, double forward) {
+  if (forward >= 0) return forward;
+  const double down = std::max(0.0, -std::sin(elevate));
+  return forward * (1 + 3.5 * down * down) / 3;
+}
+
 Eigen::VectorXd anatomicalPose(const Eigen::VectorXd& a) {
   TRJ_ASSERT(a.size() == coverageDofCount(), "anatomicalPose: wrong number of angles");
   const Layout& L = Layout::get();
@@ -122,12 +141,14 @@ Eigen::VectorXd anatomicalPose(const Eigen::VectorXd& a) {
     const std::string side = s->sg > 0 ? ".left" : ".right";
     R[s->hip] = hipRot(*s, v("hip" + side, 0), v("hip" + side, 1), v("hip" + side, 2));
     R[s->knee] = kneeRot(v("knee" + side, 0));
-    R[s->ankle] = ankleRot(*s, v("ankle" + side, 0), v("ankle" + side, 1));
-    R[s->foot] = toeRot(v("toes" + side, 0));
-    R[s->collar] = collarRot(*s, v("collar" + side, 0), v("collar" + side, 1));
-    R[s->shoulder] = shoulderDirRot(*s, v("shoulder" + side, 0), v("shoulder" + side, 1), v("shoulder" + side, 2));
-    R[s->elbow] = elbowRot(*s, v("elbow" + side, 0));
+    R[s->ankle] = ankleRot(*s, v("ankle" + side, 0), v("ankle" + side, 1), v("ankle" + side, 2));
+    R[s->foot] = toeRot(*s, v("toes" + side, 0), v("toes" + side, 1));
+    R[s->collar] = collarRot(*s, v("collar" + side, 0), v("collar" + side, 1), v("collar" + side, 2));
+    R[s->shoulder] = shoulderDirRot(*s, v("shoulder" + side, 0), shoulderAzimuth(v("shoulder" + side, 0), v("shoulder" + side, 1)),
+                                    v("shoulder" + side, 2));
+    R[s->elbow] = elbowRot(*s, v("elbow" + side, 0), v("elbow" + side, 1), v("elbow" + side, 2));
     R[s->wrist] = wristRot(*s, v("wrist" + side, 0), v("wrist" + side, 1), v("wrist" + side, 2));
+    R[s->hand] = handRot(*s, v("hand" + side, 0), v("hand" + side, 1));
   }
   Eigen::VectorXd pose(3 * kJoints);
   for (int j = 0; j < kJoints; ++j) pose.segment<3>(3 * j) = matrixToAxisAngle(R[size_t(j)]);
@@ -256,7 +277,8 @@ Motion coverage(const CoverageOptions& o) {
       key.setZero();
       // The arms not named by the template move at random half of the time.
       for (const JointRange& g : jointRanges())
-        if (g.sided && (g.name == "shoulder" || g.name == "elbow" || g.name == "wrist") && r.uniform() < 0.5)
+        if (g.sided && (g.name == "shoulder" || g.name == "elbow" || g.name == "wrist" || g.name == "hand") &&
+            r.uniform() < 0.5)
           for (const char* side : {".left", ".right"})
             for (size_t i = 0; i < g.dofs.size(); ++i) {
               const int k = L.at(g.name + side) + int(i);
@@ -311,7 +333,10 @@ Motion sweep(const std::string& name, const CoverageOptions& o) {
   Eigen::VectorXd lo, hi;
   limits(lo, hi);
   // Per degree of freedom: rest -> lower limit (0.8 s), -> upper limit (1.6 s),
-  // -> rest (0.8 s), each leg eased (smoothstep).
+  // -> rest (0.8 s), each leg eased (smoothstep). A hinge group (its first angle
+  // rests at a limit: the elbow) sweeps its other angles with the hinge held at
+  // mid-range (eased in and out with the sweep), where they move the limb.
+  const bool hinge = g.dofs.size() > 1 && g.dofs[0].lo == 0;
   const double seg[3] = {0.8 / o.tempo, 1.6 / o.tempo, 0.8 / o.tempo};
   const int perDof = int(std::lround((seg[0] + seg[1] + seg[2]) * o.fps));
   std::vector<int> dofs;
@@ -328,6 +353,11 @@ Motion sweep(const std::string& name, const CoverageOptions& o) {
       double u = std::clamp(t / seg[leg], 0.0, 1.0);
       u = u * u * (3 - 2 * u);
       angles(int(d) * perDof + f, k) = path[leg] + u * (path[leg + 1] - path[leg]);
+      if (hinge && d % g.dofs.size() != 0) {  // the hinge eases in and out with the sweep
+        const int flex = dofs[d - d % g.dofs.size()];
+        const double w = leg == 0 ? u : leg == 1 ? 1.0 : 1.0 - u;
+        angles(int(d) * perDof + f, flex) = w * 0.5 * (lo[flex] + hi[flex]);
+      }
     }
   }
   return poseMotion(name, angles, o.fps);

@@ -20,7 +20,7 @@
 //    upper limit and back (left side, then right side), the rest of the body at rest.
 //  - "identity": the rest pose held still.
 // Every one stands on the ground (groundedTranslation), with no travel, on
-// smplSkeleton() (N x 72 poses; the hands, joints 22 and 23, stay at zero).
+// smplSkeleton() (N x 72 poses).
 #pragma once
 
 #include <cstdint>
@@ -56,6 +56,12 @@ int coverageDofCount();
 /// `angles` holds, for every group of jointRanges() in order, its degrees of freedom
 /// in radians (sided groups: left first, then right). Size coverageDofCount().
 Eigen::VectorXd anatomicalPose(const Eigen::VectorXd& angles);
+
+/// The shoulder's azimuth (anatomy::shoulderDirRot's `azim`, radians) for its
+/// `elevate` and `forward` angles: `forward` itself in front of the shoulder line;
+/// behind it, `forward` times (1 + 3.5 sin^2(elevate)) / 3 for a lowered arm, so that
+/// the range's -120 degrees mean -40 for a level arm and -180 for one straight down.
+double shoulderAzimuth(double elevate, double forward);
 
 struct CoverageOptions {
   int frames = 192;       ///< coverage: frames (>= 2); identity: frames; sweeps: ignored
