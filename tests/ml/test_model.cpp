@@ -8,7 +8,7 @@ using namespace trj;
 using namespace trj::test;
 
 namespace {
-ModelConfig smallConfig(const std::string& method) {
+ModelConfig smallConfig(Method method) {
   ModelConfig c;
   c.method = method;
   c.window = 8;
@@ -25,15 +25,16 @@ struct Fixture {
   Mesh mesh = jitter(icosphere(2), 0.02, 3);
   ModelConfig config;
   MeshFeatures features;
-  explicit Fixture(const std::string& method) : config(smallConfig(method)) {
+  explicit Fixture(Method method) : config(smallConfig(method)) {
     features = buildMeshFeatures(mesh, config, /*useCache=*/false);
   }
 };
 }  // namespace
 
 TEST(Model, WindowShapesForEveryMethod) {
-  for (std::string method : {"trj", "njf", "vertex_ode"}) {
-    Fixture f(method);
+  for (Method m : {Method::trj, Method::njf, Method::vertex_ode}) {
+    const std::string method = methodName(m);
+    Fixture f(m);
     torch::manual_seed(1);
     TrjModel model(f.config, 6);
     SequenceState s = model->startSequence(f.features);
@@ -52,7 +53,7 @@ TEST(Model, WindowShapesForEveryMethod) {
 }
 
 TEST(Model, ResidualStartsAtZeroAndIsCarriedAcrossWindows) {
-  Fixture f("trj");
+  Fixture f(Method::trj);
   torch::manual_seed(2);
   TrjModel model(f.config, 6);
   SequenceState s = model->startSequence(f.features);
@@ -66,7 +67,7 @@ TEST(Model, ResidualStartsAtZeroAndIsCarriedAcrossWindows) {
 }
 
 TEST(Model, EveryParameterGetsAGradientAfterOneStep) {
-  Fixture f("trj");
+  Fixture f(Method::trj);
   torch::manual_seed(3);
   TrjModel model(f.config, 6);
   SequenceState s = model->startSequence(f.features);
@@ -89,7 +90,7 @@ TEST(Model, EveryParameterGetsAGradientAfterOneStep) {
 }
 
 TEST(Model, DetachSwitchStopsTheEncodersGradient) {
-  Fixture f("trj");
+  Fixture f(Method::trj);
   f.config.attention.detach = true;
   f.config.attention.shared = true;
   torch::manual_seed(4);
@@ -109,7 +110,7 @@ TEST(Model, DetachSwitchStopsTheEncodersGradient) {
 }
 
 TEST(Model, NoGradInferenceMatchesTheGraphForward) {
-  Fixture f("trj");
+  Fixture f(Method::trj);
   torch::manual_seed(5);
   TrjModel model(f.config, 6);
   model->eval();
@@ -122,7 +123,7 @@ TEST(Model, NoGradInferenceMatchesTheGraphForward) {
 }
 
 TEST(Model, ResidualSwitchedOffLeavesThePosingJacobians) {
-  Fixture f("trj");
+  Fixture f(Method::trj);
   torch::manual_seed(5);
   TrjModel model(f.config, 6);
   torch::Tensor poses = torch::randn({8, 6}), betas = torch::randn({16});
@@ -141,7 +142,7 @@ TEST(Model, FaceChunkedEncodersAtInferenceMatchTheGraphForward) {
   // More faces than one inference chunk of the attention encoders (2,048) and more
   // rows than one chunk of the per-frame MLPs (32,768 = 6 frames here); two
   // windows so that A^R reads a carried window too.
-  ModelConfig config = smallConfig("trj");
+  ModelConfig config = smallConfig(Method::trj);
   Mesh mesh = icosphere(4);  // 5,120 faces
   MeshFeatures features = buildMeshFeatures(mesh, config, /*useCache=*/false);
   torch::manual_seed(6);
@@ -158,7 +159,7 @@ TEST(Model, FaceChunkedEncodersAtInferenceMatchTheGraphForward) {
 }
 
 TEST(Model, RestAnchorGivesTheRestJacobiansAtTheRestPose) {
-  Fixture f("njf");
+  Fixture f(Method::njf);
   f.config.rest_anchor = true;
   torch::manual_seed(3);
   TrjModel model(f.config, 6);

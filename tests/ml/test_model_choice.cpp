@@ -21,7 +21,7 @@ std::string writeCheckpoint(const fs::path& dir, const std::string& name, const 
   TrainConfig c;
   c.data.dataset = "data/x";
   c.data.categories = categories;
-  c.model.method = "njf";
+  c.model.method = Method::njf;
   c.model.posing_hidden = {16};
   c.model.features.face_mlp = {8};
   c.model.features.face_out = 4;

@@ -99,9 +99,10 @@ TEST(Train, EveryMethodTrainsAndTheLossGoesDown) {
   setThreadCount(1);
   auto dir = tempDir("train-methods");
   std::string data = tinyDataset((dir / "data").string(), {"walk"}, 32, 1);
-  for (std::string method : {"trj", "njf", "vertex_ode"}) {
+  for (Method m : {Method::trj, Method::njf, Method::vertex_ode}) {
+    const std::string method = methodName(m);
     TrainConfig c = smallTrainConfig(data);
-    c.model.method = method;
+    c.model.method = m;
     c.max_steps = 40;
     TrainResult r = train(c, quiet((dir / method).string()));
     EXPECT_LT(r.lastEpochVertexLoss, r.firstEpochVertexLoss) << method;
@@ -162,7 +163,7 @@ TEST(Train, WarmStartCopiesTheSourceAndFrozenParametersStayFixed) {
   auto dir = tempDir("train-warm");
   std::string data = tinyDataset((dir / "data").string(), {"walk"}, 32, 1);
   TrainConfig njf = smallTrainConfig(data);
-  njf.model.method = "njf";
+  njf.model.method = Method::njf;
   njf.max_steps = 6;
   train(njf, quiet((dir / "njf").string()));
   const std::string source = (dir / "njf" / "checkpoints" / "latest.pt").string();

@@ -2,6 +2,28 @@
 
 namespace trj {
 
+namespace {
+constexpr Method kMethods[] = {Method::trj, Method::njf, Method::vertex_ode};
+}
+
+const char* methodName(Method m) {
+  switch (m) {
+    case Method::trj: return "trj";
+    case Method::njf: return "njf";
+    case Method::vertex_ode: return "vertex_ode";
+  }
+  return "?";
+}
+
+const char* methodDisplayName(Method m) {
+  switch (m) {
+    case Method::trj: return "TRJ";
+    case Method::njf: return "NJF(M_t)";
+    case Method::vertex_ode: return "VertexODE";
+  }
+  return "?";
+}
+
 void FeatureConfig::visit(ConfigVisitor& v) {
   v.field("face_mlp", face_mlp, "hidden widths of the per-face centroid/normal MLP");
   v.field("face_out", face_out, "output width of that MLP", Range{1, 4096});
@@ -24,7 +46,10 @@ void AttentionConfig::visit(ConfigVisitor& v) {
 }
 
 void ModelConfig::visit(ConfigVisitor& v) {
-  v.field("method", method, "trj, njf or vertex_ode", {"trj", "njf", "vertex_ode"});
+  std::string name = methodName(method);
+  v.field("method", name, "trj, njf or vertex_ode", {"trj", "njf", "vertex_ode"});
+  for (Method m : kMethods)  // the field has already refused any other name
+    if (name == methodName(m)) method = m;
   v.field("window", window, "frames per window", Range{2, 1024});
   v.field("pose", pose, "joint-angle representation", {"euler", "axis_angle", "rotation_6d"});
   v.field("jac_hidden", jac_hidden, "JacFC hidden width", Range{1, 4096});

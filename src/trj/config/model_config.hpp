@@ -1,4 +1,4 @@
-// The model's configuration: every size of DESIGN.md section 4 (the authors'
+// The model's configuration: every size of the networks (docs/method.md section 4: the authors'
 // release by default) and every switch between the paper and the release.
 // Plain data without LibTorch, so configs parse anywhere.
 #pragma once
@@ -36,8 +36,20 @@ struct AttentionConfig {
   void visit(ConfigVisitor& v);
 };
 
+/// Which network the model is: the paper's method or one of its two baselines
+/// (docs/method.md sections 4 and 5). Parsed once from the config's "method".
+enum class Method {
+  trj,        ///< J = J^P + J^R: f_P plus the temporal residual f_R (paper eq. 7)
+  njf,        ///< NJF(M_t): f_P alone, every frame independent
+  vertex_ode  ///< VertexODE: per-vertex velocities Euler-integrated, no Jacobians
+};
+/// The config spelling: "trj", "njf", "vertex_ode".
+const char* methodName(Method m);
+/// The name tables and figures use: "TRJ", "NJF(M_t)", "VertexODE".
+const char* methodDisplayName(Method m);
+
 struct ModelConfig {
-  std::string method = "trj";  ///< "trj", "njf" (posing network alone) or "vertex_ode"
+  Method method = Method::trj;
   int window = 32;             ///< frames per window
   std::string pose = "euler";  ///< joint angles fed to the networks: "euler" (paper, XYZ
                                ///< relative to the parent), "axis_angle" (release) or

@@ -18,13 +18,6 @@ namespace fs = std::filesystem;
 
 namespace trj {
 
-std::string methodDisplayName(const std::string& method) {
-  if (method == "trj") return "TRJ";
-  if (method == "njf") return "NJF(M_t)";
-  if (method == "vertex_ode") return "VertexODE";
-  return method;
-}
-
 namespace {
 Vertices frameOf(const torch::Tensor& X, int64_t t) {
   torch::Tensor f = X[t].to(torch::kDouble).contiguous();
@@ -59,7 +52,7 @@ EvalResult evaluate(const EvalConfig& cfg, bool progress) {
   std::vector<std::pair<size_t, bool>> runs;  // (checkpoint, residual on)
   for (size_t m = 0; m < cfg.checkpoints.size(); ++m) {
     runs.push_back({m, true});
-    if (cfg.posing_only && loadCheckpoint(cfg.checkpoints[m]).config.model.method == "trj") runs.push_back({m, false});
+    if (cfg.posing_only && loadCheckpoint(cfg.checkpoints[m]).config.model.method == Method::trj) runs.push_back({m, false});
   }
   for (const auto& [m, residualOn] : runs) {
     LoadedCheckpoint ck = loadCheckpoint(cfg.checkpoints[m]);

@@ -17,9 +17,6 @@ struct EvalResult {
   std::string markdown;             ///< what is printed
 };
 
-/// The display name of a checkpoint's method: TRJ, NJF(M_t) or VertexODE.
-std::string methodDisplayName(const std::string& method);
-
 /// Runs the evaluation. Throws InputError for a bad dataset, checkpoint or a
 /// checkpoint whose skeleton or pose size does not fit the dataset.
 EvalResult evaluate(const EvalConfig& config, bool progress = true);

@@ -1,4 +1,4 @@
-// The attention encoders A^P and A^R (paper eq. 8-9, DESIGN.md section 4): per
+// The attention encoders A^P and A^R (paper eq. 10-11, docs/method.md section 4): per
 // face, a window of 9-d Jacobians plus a sinusoidal encoding of each frame's time
 // goes through one encoder layer (2 heads, 32-d keys and values per head, a
 // 32-wide feed-forward layer); the first token's output (9 values) is the face's

@@ -38,6 +38,13 @@ torch::Tensor SplitInput::part(size_t i, const torch::Tensor& x) const {
   return torch::matmul(x, W.t());
 }
 
+std::vector<int64_t> mlpWidths(int64_t in, const std::vector<int>& hidden, int64_t out) {
+  std::vector<int64_t> w{in};
+  for (int h : hidden) w.push_back(h);
+  w.push_back(out);
+  return w;
+}
+
 Mlp makeJacFC(int64_t hidden, int64_t out) { return Mlp(std::vector<int64_t>{9, hidden, out}, 1.0, true); }
 
 torch::Tensor sinusoidalEncoding(const torch::Tensor& x, int frequencies) {

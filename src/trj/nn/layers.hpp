@@ -1,4 +1,4 @@
-// Building blocks shared by the networks of DESIGN.md section 4.
+// Building blocks shared by the networks (docs/method.md section 4).
 #pragma once
 
 #include <torch/torch.h>
@@ -29,7 +29,7 @@ class MlpImpl : public torch::nn::Module {
 TORCH_MODULE(Mlp);
 
 /// The first layer of an MLP whose input is a concatenation of parts that vary
-/// at different rates (per face, per window, per frame; DESIGN.md section 8):
+/// at different rates (per face, per window, per frame; docs/method.md section 8):
 /// W [a | b | c] + bias = W_a a + W_b b + W_c c + bias. Each part is multiplied
 /// once at its own rate and the results are broadcast-added. `slices` gives the
 /// widths of the parts in input order; part(i, x) multiplies one part.
@@ -45,6 +45,9 @@ class SplitInput {
   torch::nn::Linear layer_{nullptr};
   std::vector<int64_t> offsets_, widths_;
 };
+
+/// {in, hidden..., out}: the widths argument of Mlp.
+std::vector<int64_t> mlpWidths(int64_t in, const std::vector<int>& hidden, int64_t out);
 
 /// JacFC: a 3x3 matrix (9 values) -> 64 -> 32 code, shared wherever a Jacobian
 /// enters a network.

@@ -1,18 +1,25 @@
 // The networks of Temporal Residual Jacobians and its two baselines as one
-// module, chosen by ModelConfig::method (DESIGN.md sections 4 and 5):
-//   trj         J_t = J^P_t + J^R_t, J^R Euler-integrated from f_R, X_t = Poisson(J_t)
-//   njf         NJF(M_t): J_t = J^P_t, every frame independent
-//   vertex_ode  X_t Euler-integrated from per-vertex velocities; no Jacobians, no solve
-// Work runs window by window (32 frames by default); the state that crosses a
-// window boundary is held in SequenceState.
+// module, chosen by ModelConfig::method (docs/method.md sections 4 and 5). It
+// composes the paper's parts, each in its own file:
+//   posing.hpp      f_P: J^P_t = J0 + f_P(J0, M_t, C)                  (eq. 4-5)
+//   residual.hpp    f_R and its Euler integration to J^R                (eq. 8-9)
+//   attention.hpp   the window encoders A^P, A^R it reads               (eq. 10-11)
+//   vertex_ode.hpp  the VertexODE baseline
+//   beta_predictor.hpp  beta' from the mesh's own features
+// and here: J_t = J^P_t + J^R_t (eq. 7; NJF(M_t): J_t = J^P_t), then X_t by the
+// Poisson solve (eq. 2, poisson_layer.hpp). Work runs window by window (32 frames
+// by default); the state that crosses a window boundary is held in SequenceState.
 #pragma once
 
 #include <torch/torch.h>
 
 #include "trj/config/model_config.hpp"
-#include "trj/nn/attention.hpp"
+#include "trj/nn/beta_predictor.hpp"
 #include "trj/nn/layers.hpp"
 #include "trj/nn/mesh_features.hpp"
+#include "trj/nn/posing.hpp"
+#include "trj/nn/residual.hpp"
+#include "trj/nn/vertex_ode.hpp"
 
 namespace trj {
 
@@ -53,7 +60,7 @@ class TrjModelImpl : public torch::nn::Module {
 
   const ModelConfig& config() const { return config_; }
   int64_t poseDim() const { return poseDim_; }
-  bool usesJacobians() const { return config_.method != "vertex_ode"; }
+  bool usesJacobians() const { return config_.method != Method::vertex_ode; }
 
   /// Ablation (trj only): with the residual off, forwardWindow returns J = J^P and
   /// its solve, the posing network of a TRJ model on its own. On by default.
@@ -61,19 +68,19 @@ class TrjModelImpl : public torch::nn::Module {
   bool residualEnabled() const { return residualEnabled_; }
 
  private:
-  torch::Tensor faceFeatures(const MeshFeatures& mesh);                 // (F, face_out + E)
-  torch::Tensor posingJacobians(const MeshFeatures& mesh, const torch::Tensor& poses);  // (W, F, 9)
-  torch::Tensor timeFeatures(int64_t W, double dt) const;               // (W, enc)
+  /// C: the per-face MLP on centroid and normal, then WKS. (F, face_out + E)
+  torch::Tensor faceFeatures(const MeshFeatures& mesh);
 
   ModelConfig config_;
   int64_t poseDim_;
   bool residualEnabled_ = true;
-  Mlp jacFC_{nullptr}, faceMlp_{nullptr}, posing_{nullptr}, residualNet_{nullptr};
-  SplitInput posingIn_, residualIn_, vertexIn_;
-  JacobianEncoder encP_{nullptr}, encR_{nullptr};
-  BetaFC betaFC_{nullptr};
-  Mlp betaFaces_{nullptr}, betaHead_{nullptr};
-  Mlp vertexMlp_{nullptr}, vertexNet_{nullptr};
+  // Layers shared by the parts: JacFC (f_P's and f_R's Jacobian code) and the
+  // per-face MLP (f_P's and the beta-predictor's features).
+  Mlp jacFC_{nullptr}, faceMlp_{nullptr};
+  PosingNetwork posing_;
+  ResidualNetwork residual_;
+  VertexOde vertexOde_;
+  BetaPredictor betaPredictor_;
 };
 TORCH_MODULE(TrjModel);
 

@@ -1,5 +1,5 @@
 // The bridge from the geometry's PoissonSolver to LibTorch autograd: per-face
-// Jacobians -> vertex positions, differentiable (DESIGN.md section 2).
+// Jacobians -> vertex positions, differentiable (docs/method.md section 2).
 // This is the only place where the solver meets tensors.
 #pragma once
 

@@ -12,7 +12,7 @@ void setThreadCount(int n);
 int threadCount();
 
 /// Installs a caching CPU allocator for LibTorch tensors (idempotent). On these
-/// machines the first touch of a fresh page costs 11-15 us (DESIGN.md section 8),
+/// machines the first touch of a fresh page costs 11-15 us (docs/method.md section 8),
 /// and glibc returns every large block to the kernel on free, so a training step
 /// that allocates and frees a few GB of activations spends most of its time in
 /// page faults. The cache keeps freed blocks of 1 MiB and more (sizes rounded up

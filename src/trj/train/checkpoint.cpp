@@ -98,7 +98,7 @@ std::vector<std::string> warmStart(TrjModel& model, const std::string& path) {
   copy(source.model->named_parameters(), model->named_parameters());
   copy(source.model->named_buffers(), model->named_buffers());
   if (copied.empty())
-    throw InputError(path, "warm start: no parameter of this checkpoint (method '" + source.config.model.method +
+    throw InputError(path, "warm start: no parameter of this checkpoint (method '" + std::string(methodName(source.config.model.method)) +
                                "') matches the model being trained in name and shape");
   return copied;
 }

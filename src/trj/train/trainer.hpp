@@ -1,6 +1,6 @@
 // `trj train`: windows of 32 frames, sequences walked in order with the residual
 // state carried (detached) across windows, one Adam step per window, loss
-// L_vertex + alpha L_Jacobian (+ L_beta) (paper eq. 10-11, DESIGN.md section 5).
+// L_vertex + alpha L_Jacobian (+ L_beta) (paper eq. 12-13, docs/method.md section 5).
 //
 // The run folder holds
 //   config.json                the resolved config (every default filled in)

@@ -1,0 +1,50 @@
+// Batching for `trj train`: which sequences a run trains on, the order an epoch
+// walks them in, and the window each optimizer step trains on. One step is one
+// window (32 frames by default) of one sequence; a sequence's windows come one
+// after another, so the state that crosses a boundary can be carried.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "trj/config/train_config.hpp"
+#include "trj/io/dataset.hpp"
+#include "trj/train/prepared_data.hpp"
+
+namespace trj {
+
+/// Dataset indices of the sequences `data` selects (split, categories, at most
+/// max_sequences). Throws InputError naming the dataset when none is left.
+std::vector<int> selectTrainingSequences(const Dataset& dataset, const DataConfig& data);
+
+/// The order the sequences (0..count-1) are walked in during `epoch`: a permutation
+/// derived from the seed and the epoch, so resuming needs no generator state for it.
+std::vector<int> epochOrder(int count, int64_t seed, int epoch);
+
+/// Windows of `window` frames in one pass over every sequence of `data`.
+int64_t windowsPerEpoch(const PreparedData& data, int window);
+
+/// Where a run is in its data: the epoch, the sequence (a position in the epoch's
+/// order) and the window within it. Saved in checkpoints.
+struct BatchCursor {
+  int epoch = 0;
+  int sequence = 0;    ///< position in epochOrder(...)
+  int64_t window = 0;  ///< window index within the sequence
+};
+
+/// One step's window: frames [first, first + frames) of `sequence`.
+struct Window {
+  const PreparedSequence* sequence = nullptr;
+  const MeshFeatures* mesh = nullptr;
+  int64_t first = 0, frames = 0;
+  bool startsSequence() const { return first == 0; }
+  bool endsSequence() const { return first + frames >= sequence->frames(); }
+};
+
+/// The window at `cursor` (cursor.sequence < order.size()).
+Window windowAt(const PreparedData& data, const std::vector<int>& order, const BatchCursor& cursor, int window);
+
+/// Moves `cursor` past `w`: to the sequence's next window, or the next sequence.
+void advance(BatchCursor& cursor, const Window& w);
+
+}  // namespace trj
