@@ -65,7 +65,7 @@ MetricValues stream(const Mesh& rest, const std::vector<Vertices>& pred,
   return m.result();
 }
 
-/// The definitions of DESIGN.md section 6 written plainly over whole sequences.
+/// The definitions of docs/method.md section 6 written plainly over whole sequences.
 MetricValues batch(const Mesh& rest, const std::vector<Vertices>& predIn,
                    const std::vector<Vertices>& gtIn, int W, double toCm) {
   const SparseMatrixd G = gradientOperator(rest.V, rest.F);

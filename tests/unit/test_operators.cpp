@@ -1,4 +1,4 @@
-// Identities of the differential operators (DESIGN.md section 2).
+// Identities of the differential operators (docs/method.md section 2).
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>

@@ -8,7 +8,7 @@
 namespace trj::builtin_detail {
 namespace {
 
-// SMPL joint ids (DESIGN.md section 7). Lateral joints are named by their left id;
+// SMPL joint ids (docs/method.md section 7). Lateral joints are named by their left id;
 // mirrorJoint() gives the right one.
 enum Joint {
   kPelvis = 0, kHip = 1, kSpine1 = 3, kKnee = 4, kSpine2 = 6, kAnkle = 7, kSpine3 = 9,

@@ -1,4 +1,4 @@
-// The per-frame pose the networks read (DESIGN.md section 4): the joint angles of
+// The per-frame pose the networks read (docs/method.md section 4): the joint angles of
 // every non-root joint relative to its parent. The root is excluded: networks are
 // trained with the root orientation zeroed.
 #pragma once

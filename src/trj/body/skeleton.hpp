@@ -17,7 +17,7 @@ struct Skeleton {
   int find(const std::string& name) const;
 };
 
-/// SMPL's 24-joint tree (DESIGN.md section 7): pelvis, left_hip, ..., right_hand.
+/// SMPL's 24-joint tree (docs/method.md section 7): pelvis, left_hip, ..., right_hand.
 const Skeleton& smplSkeleton();
 /// SMPL-H's 52-joint tree: SMPL's joints 0-21, then 15 left-hand and 15 right-hand
 /// finger joints (index1..3, middle, pinky, ring, thumb), as AMASS orders them.

@@ -1,4 +1,4 @@
-// The evaluation metrics of `trj eval` (DESIGN.md section 6), accumulated frame by
+// The evaluation metrics of `trj eval` (docs/method.md section 6), accumulated frame by
 // frame so that long sequences never have to be held in memory, plus a jitter and a
 // drift measure that make the paper's temporal claim testable.
 //

@@ -1,5 +1,5 @@
 // The result tables of `trj eval`: Markdown in the layout of the paper's Table 1
-// (DESIGN.md section 6) for reading, CSV for machines, and the drift by window.
+// (docs/method.md section 6) for reading, CSV for machines, and the drift by window.
 //
 // Methods and categories appear in the order of their first appearance in the
 // results. The category name "all" is reserved: it names the results of each method

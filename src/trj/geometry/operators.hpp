@@ -1,4 +1,4 @@
-// Differential operators on a triangle mesh (DESIGN.md section 2; libigl's
+// Differential operators on a triangle mesh (docs/method.md section 2; libigl's
 // conventions for shapes). All take positions V (#V by 3) and faces F (#F by 3).
 // None of them check the mesh: degenerate faces (zero area) give infinite
 // entries. Callers validate with inspectMesh() or go through PoissonSolver,

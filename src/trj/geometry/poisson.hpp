@@ -1,5 +1,5 @@
 // The Poisson solve that integrates per-face Jacobians into vertex positions
-// (DESIGN.md section 2, paper eq. 2):  X* = argmin sum_f A_f |(G X)_f - J_f|^2,
+// (docs/method.md section 2, paper eq. 2):  X* = argmin sum_f A_f |(G X)_f - J_f|^2,
 // i.e. L X = G^T M J with L = G^T M G.
 //
 // L is singular (one constant per connected component), so one vertex per

@@ -1,5 +1,5 @@
 // Wave Kernel Signatures (Aubry, Schlickewei and Cremers 2011), the intrinsic
-// per-face features of DESIGN.md section 3.
+// per-face features of docs/method.md section 3.
 #pragma once
 
 #include <Eigen/Core>
