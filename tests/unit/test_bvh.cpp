@@ -17,6 +17,7 @@
 #include "trj/body/skeleton.hpp"
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
+#include "trj/body/bvh_kinematics.hpp"
 #include "trj/io/bvh.hpp"
 
 using namespace trj;

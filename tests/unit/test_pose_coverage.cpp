@@ -18,6 +18,7 @@
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
 #include "trj/data/make_dataset.hpp"
+#include "trj/body/bvh_kinematics.hpp"
 #include "trj/io/bvh.hpp"
 #include "trj/io/dataset.hpp"
 

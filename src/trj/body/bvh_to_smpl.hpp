@@ -29,7 +29,7 @@
 
 #include "trj/body/motion.hpp"
 #include "trj/body/skeleton.hpp"
-#include "trj/io/bvh.hpp"
+#include "trj/body/bvh_kinematics.hpp"
 
 namespace trj {
 

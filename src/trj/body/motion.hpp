@@ -6,11 +6,10 @@
 #include <Eigen/Core>
 #include <string>
 
-#include "trj/body/skeleton.hpp"
+#include "trj/core/matrix.hpp"
+#include "trj/core/skeleton.hpp"
 
 namespace trj {
-
-using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 struct Motion {
   Skeleton skeleton;     ///< the tree the angles refer to (SMPL-H's 52 joints for AMASS)

@@ -1,4 +1,5 @@
-// BVH (Biovision Hierarchy) motion files: reading, writing and forward kinematics.
+// BVH (Biovision Hierarchy) motion files: reading and writing (the forward
+// kinematics of a clip are in body/bvh_kinematics.hpp).
 //
 // A BVH file is a joint tree (HIERARCHY: ROOT / JOINT / End Site blocks with an
 // OFFSET and a CHANNELS list each) followed by MOTION: a frame count, a frame time
@@ -18,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "trj/body/motion.hpp"
-#include "trj/body/skeleton.hpp"
+#include "trj/core/matrix.hpp"
+#include "trj/core/skeleton.hpp"
 
 namespace trj {
 
@@ -82,35 +83,8 @@ std::string formatBvh(const Bvh& clip);
 /// RuntimeFailure if the file cannot be written.
 void writeBvh(const std::string& path, const Bvh& clip);
 
-/// World-space pose of one frame.
-struct BvhPose {
-  RowMatrixXd positions;                   ///< numJoints x 3 joint positions, file units
-  std::vector<Eigen::Matrix3d> rotations;  ///< numJoints world rotations W_j (x_world = W_j x_local)
-  RowMatrixXd endSites;                    ///< one row per End Site (joints in order, then file order), file units
-  std::vector<int> endSiteJoint;           ///< the joint each endSites row hangs from
-};
-
-/// Rotation of joint `j` from its channel values (`values` holds the whole frame
-/// row, numChannels entries, degrees). Identity for a joint without rotation channels.
-Eigen::Matrix3d bvhJointRotation(const Bvh& clip, int j, const Eigen::Ref<const Eigen::RowVectorXd>& values);
-
-/// Forward kinematics for one row of channel values (numChannels entries).
-/// TRJ_ASSERT if the row has the wrong length.
-BvhPose bvhForwardKinematics(const Bvh& clip, const Eigen::Ref<const Eigen::RowVectorXd>& values);
-/// Forward kinematics of frame `frame` (0 <= frame < numFrames, TRJ_ASSERT otherwise).
-BvhPose bvhForwardKinematics(const Bvh& clip, int frame);
-/// The rest pose: joints at their OFFSETs, no rotation.
-BvhPose bvhRestPose(const Bvh& clip);
-
-/// Letters of joint j's rotation channels in file order, e.g. "ZXY" ("" if none).
-std::string bvhRotationOrder(const BvhJoint& joint);
-
-/// Sets joint j's rotation channels in frame `frame` so that bvhJointRotation gives
-/// `R` (a rotation matrix). Throws InputError(clip.source) unless the joint has
-/// exactly one rotation channel per axis.
-void setBvhJointRotation(Bvh& clip, int frame, int j, const Eigen::Matrix3d& R);
-/// Sets joint j's position channels in frame `frame` to `t` (file units). Throws
-/// InputError(clip.source) unless the joint has all three position channels.
-void setBvhJointTranslation(Bvh& clip, int frame, int j, const Eigen::Vector3d& t);
+/// Whether `c` is a rotation channel (else a position channel), and its axis (0-2).
+bool isRotationChannel(BvhChannel c);
+int channelAxis(BvhChannel c);
 
 }  // namespace trj

@@ -23,8 +23,8 @@
 #include <string>
 #include <vector>
 
-#include "trj/body/motion.hpp"
-#include "trj/body/skeleton.hpp"
+#include "trj/core/matrix.hpp"
+#include "trj/core/skeleton.hpp"
 #include "trj/geometry/mesh.hpp"
 
 namespace trj {
