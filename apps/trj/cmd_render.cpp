@@ -1,11 +1,9 @@
 // trj render: preview images of a mesh, an animated mesh or several side by side.
 #include <cstdio>
 #include <memory>
-#include <sstream>
 
 #include "commands.hpp"
 #include "trj/core/error.hpp"
-#include "trj/io/obj.hpp"
 #include "trj/render/preview.hpp"
 #include "trj/render/sources.hpp"
 
@@ -14,20 +12,12 @@ namespace trj::cli {
 namespace {
 
 struct RenderArgs {
-  std::string mesh, outDir, labels, size = "512x512";
-  std::vector<std::string> pc2, meshes, objSeq, sequences;
-  std::string dataset;
+  PanelSources sources;
+  std::string outDir, size = "512x512";
   int every = 1, contactSheet = 0;
   bool gif = false, mp4 = false, noPng = false, noGround = false;
   double fps = 30, azimuth = 35, elevation = 15;
 };
-
-std::vector<std::string> splitLabels(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  for (std::string item; std::getline(in, item, ',');) out.push_back(item);
-  return out;
-}
 
 void parseSize(const std::string& s, int& w, int& h) {
   char x = 0, extra = 0;
@@ -37,35 +27,7 @@ void parseSize(const std::string& s, int& w, int& h) {
 }
 
 int runRender(const RenderArgs& a) {
-  std::vector<AnimatedMesh> panels;
-  std::unique_ptr<Mesh> base;
-  if (!a.mesh.empty()) base = std::make_unique<Mesh>(readObj(a.mesh));
-  if (!a.meshes.empty() && a.meshes.size() != a.pc2.size())
-    throw InputError("--mesh", "give one --mesh per --pc2 (" + std::to_string(a.pc2.size()) +
-                                   "), or none to use the positional mesh's faces for all");
-  for (size_t i = 0; i < a.pc2.size(); ++i) {
-    if (!a.meshes.empty()) {
-      panels.push_back(pc2Panel(readObj(a.meshes[i]), a.meshes[i], a.pc2[i]));
-    } else {
-      if (!base) throw InputError("--pc2 " + a.pc2[i], "needs a mesh for its faces: give the OBJ or --mesh");
-      panels.push_back(pc2Panel(*base, a.mesh, a.pc2[i]));
-    }
-  }
-  for (const auto& pattern : a.objSeq) panels.push_back(objSequencePanel(pattern, base.get()));
-  if (!a.sequences.empty() && a.dataset.empty()) throw InputError("--sequence", "needs --dataset");
-  for (const auto& name : a.sequences) panels.push_back(datasetPanel(a.dataset, name));
-  if (panels.empty()) {
-    if (!base) throw InputError("render", "nothing to render: give an OBJ, --pc2 or --obj-seq");
-    panels.push_back(stillPanel(*base));
-  }
-  if (!a.labels.empty()) {
-    auto labels = splitLabels(a.labels);
-    if (labels.size() != panels.size())
-      throw InputError("--labels '" + a.labels + "'", std::to_string(labels.size()) + " labels for " +
-                                                           std::to_string(panels.size()) + " panels");
-    for (size_t i = 0; i < panels.size(); ++i) panels[i].label = labels[i];
-  }
-
+  std::vector<AnimatedMesh> panels = assemblePanels(a.sources);
   AnimationStyle style;
   parseSize(a.size, style.width, style.height);
   style.view.azimuthDegrees = a.azimuth;
@@ -107,17 +69,17 @@ void addRender(CLI::App& app, Runner& run) {
                           "fitted once to the whole motion.\n") +
               kExitCodes);
   auto a = std::make_shared<RenderArgs>();
-  sub->add_option("mesh", a->mesh, "OBJ mesh: a still, or the faces for --pc2 / --obj-seq");
-  sub->add_option("--pc2", a->pc2, "PC2 point cache of the mesh's vertices (repeatable: one panel each)")
+  sub->add_option("mesh", a->sources.mesh, "OBJ mesh: a still, or the faces for --pc2 / --obj-seq");
+  sub->add_option("--pc2", a->sources.pc2, "PC2 point cache of the mesh's vertices (repeatable: one panel each)")
       ->allow_extra_args(false);
-  sub->add_option("--mesh", a->meshes, "OBJ whose faces the matching --pc2 uses (repeatable, one per --pc2)")
+  sub->add_option("--mesh", a->sources.pc2Meshes, "OBJ whose faces the matching --pc2 uses (repeatable, one per --pc2)")
       ->allow_extra_args(false);
-  sub->add_option("--obj-seq", a->objSeq, "quoted glob of OBJ frames, e.g. 'out/frame_*.obj' (repeatable)")
+  sub->add_option("--obj-seq", a->sources.objSequences, "quoted glob of OBJ frames, e.g. 'out/frame_*.obj' (repeatable)")
       ->allow_extra_args(false);
-  sub->add_option("--dataset", a->dataset, "dataset folder (trj make-dataset) for --sequence");
-  sub->add_option("--sequence", a->sequences, "a dataset sequence's ground truth by name (repeatable)")
+  sub->add_option("--dataset", a->sources.dataset, "dataset folder (trj make-dataset) for --sequence");
+  sub->add_option("--sequence", a->sources.sequences, "a dataset sequence's ground truth by name (repeatable)")
       ->allow_extra_args(false);
-  sub->add_option("--labels", a->labels, "comma-separated panel labels, e.g. 'ground truth,TRJ,NJF'");
+  sub->add_option("--labels", a->sources.labels, "comma-separated panel labels, e.g. 'ground truth,TRJ,NJF'");
   sub->add_option("--out-dir", a->outDir, "output folder (frames/, contact_sheet.png, preview.gif/.mp4)")
       ->required();
   sub->add_option("--frames", a->every, "render every n-th frame")->capture_default_str();

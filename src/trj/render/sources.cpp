@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <memory>
+#include <sstream>
 
 #include "trj/config/json_config.hpp"  // didYouMean
 #include "trj/core/error.hpp"
@@ -115,6 +117,47 @@ AnimatedMesh objSequencePanel(const std::string& pattern, const Mesh* faces, con
     p.frames.push_back(std::move(m.V));
   }
   return p;
+}
+
+namespace {
+std::vector<std::string> splitLabels(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, ',');) out.push_back(item);
+  return out;
+}
+}  // namespace
+
+std::vector<AnimatedMesh> assemblePanels(const PanelSources& a) {
+  std::vector<AnimatedMesh> panels;
+  std::unique_ptr<Mesh> base;
+  if (!a.mesh.empty()) base = std::make_unique<Mesh>(readObj(a.mesh));
+  if (!a.pc2Meshes.empty() && a.pc2Meshes.size() != a.pc2.size())
+    throw InputError("--mesh", "give one --mesh per --pc2 (" + std::to_string(a.pc2.size()) +
+                                   "), or none to use the positional mesh's faces for all");
+  for (size_t i = 0; i < a.pc2.size(); ++i) {
+    if (!a.pc2Meshes.empty()) {
+      panels.push_back(pc2Panel(readObj(a.pc2Meshes[i]), a.pc2Meshes[i], a.pc2[i]));
+    } else {
+      if (!base) throw InputError("--pc2 " + a.pc2[i], "needs a mesh for its faces: give the OBJ or --mesh");
+      panels.push_back(pc2Panel(*base, a.mesh, a.pc2[i]));
+    }
+  }
+  for (const auto& pattern : a.objSequences) panels.push_back(objSequencePanel(pattern, base.get()));
+  if (!a.sequences.empty() && a.dataset.empty()) throw InputError("--sequence", "needs --dataset");
+  for (const auto& name : a.sequences) panels.push_back(datasetPanel(a.dataset, name));
+  if (panels.empty()) {
+    if (!base) throw InputError("render", "nothing to render: give an OBJ, --pc2 or --obj-seq");
+    panels.push_back(stillPanel(*base));
+  }
+  if (!a.labels.empty()) {
+    auto labels = splitLabels(a.labels);
+    if (labels.size() != panels.size())
+      throw InputError("--labels '" + a.labels + "'", std::to_string(labels.size()) + " labels for " +
+                                                           std::to_string(panels.size()) + " panels");
+    for (size_t i = 0; i < panels.size(); ++i) panels[i].label = labels[i];
+  }
+  return panels;
 }
 
 }  // namespace trj

@@ -38,4 +38,22 @@ std::vector<std::string> expandFramePattern(const std::string& pattern);
 AnimatedMesh objSequencePanel(const std::string& pattern, const Mesh* faces = nullptr,
                               const std::string& label = "");
 
+/// What `trj render` shows, panel by panel.
+struct PanelSources {
+  std::string mesh;                    ///< OBJ: a still, or the faces for pc2 / objSequences
+  std::vector<std::string> pc2;        ///< one panel each
+  std::vector<std::string> pc2Meshes;  ///< empty, or the OBJ whose faces each pc2 uses
+  std::vector<std::string> objSequences;  ///< patterns, one panel each
+  std::string dataset;                 ///< dataset folder for `sequences`
+  std::vector<std::string> sequences;  ///< dataset sequences by name, one panel each
+  std::string labels;                  ///< comma-separated, one per panel, or empty
+};
+
+/// The panels of `sources`: one per PC2 (in order), then one per OBJ sequence,
+/// then one per dataset sequence; with none, the mesh as a still. Throws
+/// InputError naming the option at fault ("--mesh", "--pc2 f.pc2", "--sequence",
+/// "--labels '...'") for counts that do not match, a PC2 without a mesh, sequences
+/// without a dataset, nothing to render, or any file the panels refuse.
+std::vector<AnimatedMesh> assemblePanels(const PanelSources& sources);
+
 }  // namespace trj
