@@ -59,16 +59,6 @@ double rotationDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return Eigen::AngleAxisd(R).angle();
 }
 
-template <typename F>
-std::string errorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
 NpzArchive amassArchive(int N) {
   NpzArchive a;
   std::vector<double> poses(size_t(N) * 156), trans(size_t(N) * 3), betas(16), dmpls(size_t(N) * 8);
@@ -203,40 +193,20 @@ TEST(Amass, CleanErrors) {
   fs::path dir = tempDir();
   std::string path = (dir / "bad.npz").string();
   const NpzArchive base = amassArchive(4);
-  for (const char* name : {"poses", "trans", "betas", "mocap_framerate"}) {
-    NpzArchive a = base;
-    a.erase(name);
-    writeNpz(path, a);
-    std::string msg = errorOf([&] { loadAmass(path); });
-    EXPECT_NE(msg.find(name), std::string::npos) << msg;
-    EXPECT_NE(msg.find("bad.npz"), std::string::npos) << msg;
-  }
-  auto withEntry = [&](const std::string& name, NpyArray e) {
-    NpzArchive a = base;
-    a[name] = std::move(e);
-    writeNpz(path, a);
-    return errorOf([&] { loadAmass(path); });
-  };
-  auto zeros = [](std::vector<int64_t> shape) { return trj::test::zerosArray(shape); };
-  struct Case {
-    std::string entry;
-    NpyArray value;
-  };
-  std::vector<Case> cases = {
+  const test::NpzLoad load = [](const std::string& p) { loadAmass(p); };
+  auto zeros = [](std::vector<int64_t> shape) { return test::zerosArray(shape); };
+  const std::vector<test::BadEntry> bad = {
       {"poses", zeros({4, 72})},   {"poses", zeros({4, 156, 1})}, {"poses", zeros({0, 156})},
       {"trans", zeros({3, 3})},    {"trans", zeros({4, 2})},      {"betas", zeros({4, 16})},
       {"betas", zeros({0})},       {"dmpls", zeros({5, 8})},      {"mocap_framerate", zeros({})},
       {"mocap_framerate", zeros({2})},  {"gender", zeros({})},
       {"poses", NpyArray::fromString("poses")},
   };
-  for (const Case& c : cases) {
-    std::string msg = withEntry(c.entry, c.value);
-    EXPECT_NE(msg.find("entry '" + c.entry + "'"), std::string::npos) << c.entry << ": " << msg;
-  }
+  test::expectEntryErrors(base, path, load, {"poses", "trans", "betas", "mocap_framerate"}, bad);
   {
     std::vector<double> p(4 * 156, 0.0);
     p[17] = std::nan("");
-    std::string msg = withEntry("poses", NpyArray::fromDoubles(p, {4, 156}));
+    std::string msg = test::errorWithEntry(base, path, load, "poses", NpyArray::fromDoubles(p, {4, 156}));
     EXPECT_NE(msg.find("non-finite"), std::string::npos) << msg;
   }
   EXPECT_THROW(loadAmass((dir / "none.npz").string()), InputError);

@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "support/errors.hpp"
 #include "trj/core/error.hpp"
 #include "trj/io/npy.hpp"
 
@@ -20,6 +21,7 @@ using trj::DType;
 using trj::InputError;
 using trj::NpyArray;
 using trj::NpzArchive;
+using trj::test::inputErrorOf;
 
 namespace {
 
@@ -68,70 +70,51 @@ enum class ZipStyle {
   plain,           // classic records, sizes in the local header
   cpythonZip64,    // zipfile's force_zip64: real sizes plus a ZIP64 extra in local headers only
   dataDescriptor,  // streaming writers: zero sizes in the local header, a descriptor after the data
+  fullZip64,       // ZIP64 everywhere (trj's own writer before libzip): 0xFFFFFFFF sizes and offsets
+                   // with ZIP64 extra fields in both headers, ZIP64 end records
 };
 
-/// A zip archive of stored members, built by hand.
+/// Appends little-endian fields, each {value, bytes}.
+void put(std::string& s, std::initializer_list<std::pair<uint64_t, int>> fields) {
+  for (const auto& [v, bytes] : fields) le(s, v, bytes);
+}
+
+/// A zip archive of stored members, built by hand (field by field as in APPNOTE.TXT).
 std::string handZip(const std::vector<std::pair<std::string, std::string>>& members, ZipStyle style,
                     const std::string& comment = "") {
   std::string out, cd;
+  const uint64_t n = members.size();
   for (const auto& [name, data] : members) {
-    const uint64_t offset = out.size();
+    const uint64_t offset = out.size(), size = data.size();
     const uint32_t crc = bitwiseCrc32(data);
-    const bool dd = style == ZipStyle::dataDescriptor;
-    std::string extra;
-    if (style == ZipStyle::cpythonZip64) {
-      le(extra, 1, 2);
-      le(extra, 16, 2);
-      le(extra, data.size(), 8);
-      le(extra, data.size(), 8);
-    }
-    le(out, 0x04034b50, 4);
-    le(out, 20, 2);
-    le(out, dd ? 8 : 0, 2);
-    le(out, 0, 2);       // stored
-    le(out, 0, 2);       // time
-    le(out, 0x21, 2);    // 1980-01-01
-    le(out, dd ? 0 : crc, 4);
-    le(out, dd ? 0 : data.size(), 4);
-    le(out, dd ? 0 : data.size(), 4);
-    le(out, name.size(), 2);
-    le(out, extra.size(), 2);
+    const bool dd = style == ZipStyle::dataDescriptor, full = style == ZipStyle::fullZip64;
+    const uint64_t size32 = full ? 0xFFFFFFFFu : size;
+    std::string extra, cdExtra;
+    if (style == ZipStyle::cpythonZip64 || full) put(extra, {{1, 2}, {16, 2}, {size, 8}, {size, 8}});
+    if (full) put(cdExtra, {{1, 2}, {24, 2}, {size, 8}, {size, 8}, {offset, 8}});
+    // Local header: signature, version needed, flags, method (stored), time, date
+    // (1980-01-01), CRC, sizes, name and extra lengths.
+    put(out, {{0x04034b50, 4}, {full ? 45 : 20, 2}, {dd ? 8 : 0, 2}, {0, 2}, {0, 2}, {0x21, 2},
+              {dd ? 0 : crc, 4}, {dd ? 0 : size32, 4}, {dd ? 0 : size32, 4}, {name.size(), 2}, {extra.size(), 2}});
     out += name + extra + data;
-    if (dd) {
-      le(out, 0x08074b50, 4);
-      le(out, crc, 4);
-      le(out, data.size(), 4);
-      le(out, data.size(), 4);
-    }
-    le(cd, 0x02014b50, 4);
-    le(cd, 0x0314, 2);
-    le(cd, 20, 2);
-    le(cd, dd ? 8 : 0, 2);
-    le(cd, 0, 2);
-    le(cd, 0, 2);
-    le(cd, 0x21, 2);
-    le(cd, crc, 4);
-    le(cd, data.size(), 4);
-    le(cd, data.size(), 4);
-    le(cd, name.size(), 2);
-    le(cd, 0, 2);
-    le(cd, 0, 2);
-    le(cd, 0, 2);
-    le(cd, 0, 2);
-    le(cd, 0, 4);
-    le(cd, offset, 4);
-    cd += name;
+    if (dd) put(out, {{0x08074b50, 4}, {crc, 4}, {size, 4}, {size, 4}});
+    // Central directory header: as the local one after "version made by", then the
+    // comment length, disk, internal and external attributes and the header's offset.
+    put(cd, {{0x02014b50, 4}, {full ? 0x032D : 0x0314, 2}, {full ? 45 : 20, 2}, {dd ? 8 : 0, 2}, {0, 2}, {0, 2},
+             {0x21, 2}, {crc, 4}, {size32, 4}, {size32, 4}, {name.size(), 2}, {cdExtra.size(), 2}, {0, 2},
+             {0, 2}, {0, 2}, {0, 4}, {full ? 0xFFFFFFFFu : offset, 4}});
+    cd += name + cdExtra;
   }
   const uint64_t cdOffset = out.size();
   out += cd;
-  le(out, 0x06054b50, 4);
-  le(out, 0, 2);
-  le(out, 0, 2);
-  le(out, members.size(), 2);
-  le(out, members.size(), 2);
-  le(out, cd.size(), 4);
-  le(out, cdOffset, 4);
-  le(out, comment.size(), 2);
+  if (style == ZipStyle::fullZip64) {
+    const uint64_t end64 = out.size();
+    put(out, {{0x06064b50, 4}, {44, 8}, {0x032D, 2}, {45, 2}, {0, 4}, {0, 4}, {n, 8}, {n, 8},
+              {cd.size(), 8}, {cdOffset, 8}});                      // ZIP64 end record
+    put(out, {{0x07064b50, 4}, {0, 4}, {end64, 8}, {1, 4}});      // its locator
+  }
+  put(out, {{0x06054b50, 4}, {0, 2}, {0, 2}, {n, 2}, {n, 2}, {cd.size(), 4}, {cdOffset, 4},
+            {comment.size(), 2}});
   return out + comment;
 }
 
@@ -140,21 +123,6 @@ void expectSame(const NpyArray& a, const NpyArray& b, const std::string& what = 
   EXPECT_EQ(a.shape, b.shape) << what;
   EXPECT_EQ(a.itemsize, b.itemsize) << what;
   EXPECT_TRUE(a.data == b.data) << what << ": data differs";
-}
-
-/// The message of the InputError `f` throws; fails the test if it throws anything else.
-template <class F>
-std::string inputErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected InputError, got another exception: " << e.what();
-    return "";
-  }
-  ADD_FAILURE() << "expected InputError, nothing was thrown";
-  return "";
 }
 
 const std::vector<DType> kNumeric = {DType::f4, DType::f8, DType::i1, DType::i4, DType::i8,
@@ -492,23 +460,30 @@ TEST_F(Npz, ContainerLayoutFollowsTheOptions) {
       EXPECT_EQ(rdle(z, 14, 4), bitwiseCrc32(npy)) << what;
       const uint64_t nameLen = rdle(z, 26, 2), extraLen = rdle(z, 28, 2);
       EXPECT_EQ(z.substr(30, nameLen), "zeros.npy");
-      const size_t zip64Sig = z.find(std::string("PK\x06\x06", 4));
+      // Both sizes are the real ones, in the local header too. Forced ZIP64 is the
+      // layout of numpy's savez (zipfile's force_zip64): a ZIP64 extra field in the
+      // local header holding both sizes again; the central directory and the end
+      // records of an archive this small need no ZIP64.
+      const uint64_t packed = rdle(z, 18, 4);
+      EXPECT_EQ(rdle(z, 22, 4), npy.size()) << what;
       if (zip64) {
-        EXPECT_EQ(rdle(z, 18, 4), 0xFFFFFFFFu) << what;  // sizes live in the ZIP64 field
-        EXPECT_EQ(rdle(z, 22, 4), 0xFFFFFFFFu) << what;
         ASSERT_EQ(extraLen, 20u) << what;
         EXPECT_EQ(rdle(z, 30 + nameLen, 2), 1u) << what;
         EXPECT_EQ(rdle(z, 30 + nameLen + 4, 8), npy.size()) << what;
-        EXPECT_NE(zip64Sig, std::string::npos) << what;
-        EXPECT_NE(z.find(std::string("PK\x06\x07", 4)), std::string::npos) << what;
+        EXPECT_EQ(rdle(z, 30 + nameLen + 12, 8), packed) << what;
       } else {
         EXPECT_EQ(extraLen, 0u) << what;
-        EXPECT_EQ(rdle(z, 22, 4), npy.size()) << what;
-        EXPECT_EQ(zip64Sig, std::string::npos) << what;
       }
+      EXPECT_EQ(z.find(std::string("PK\x06\x06", 4)), std::string::npos) << what;
+      const size_t cd = size_t(rdle(z, z.size() - 6, 4));
+      ASSERT_EQ(rdle(z, cd, 4), 0x02014b50u) << what;
+      EXPECT_EQ(rdle(z, cd + 6, 2), rdle(z, 4, 2)) << what;        // version needed
+      EXPECT_EQ(rdle(z, cd + 20, 4), packed) << what;
+      EXPECT_EQ(rdle(z, cd + 38, 4), uint64_t(0600) << 16) << what;  // a regular file, rw-------
       if (compress) {
-        EXPECT_LT(z.size(), npy.size() / 10) << what;
+        EXPECT_LT(packed, npy.size() / 10) << what;
       } else {
+        EXPECT_EQ(packed, npy.size()) << what;
         EXPECT_EQ(z.substr(30 + nameLen + extraLen, npy.size()), npy) << what;
       }
       EXPECT_EQ(rdle(z, z.size() - 22, 4), 0x06054b50u) << what;
@@ -526,7 +501,7 @@ TEST_F(Npz, ReadsArchivesOtherToolsWrite) {
       {"sub/", ""},
       {"__MACOSX/._poses.npy", "\x00\x05\x16\x07"},
   };
-  for (ZipStyle style : {ZipStyle::plain, ZipStyle::cpythonZip64, ZipStyle::dataDescriptor}) {
+  for (ZipStyle style : {ZipStyle::plain, ZipStyle::cpythonZip64, ZipStyle::dataDescriptor, ZipStyle::fullZip64}) {
     for (const std::string comment : {"", "archive comment PK"}) {
       spit(path("other.npz"), handZip(members, style, comment));
       const NpzArchive a = trj::readNpz(path("other.npz"));
@@ -711,16 +686,26 @@ TEST_F(Npz, CorruptDeflatedEntriesAreCaught) {
   const std::string z = slurp(path("z.npz"));
   ASSERT_EQ(rdle(z, 8, 2), 8u);
   const size_t start = 30 + rdle(z, 26, 2) + rdle(z, 28, 2), size = size_t(rdle(z, 18, 4));
+  // A flip that only clears a block's "final" bit leaves a stream that runs out
+  // without its end marker but inflates to the right bytes: libzip, like numpy's
+  // zipfile, accepts that when the size and the CRC-32 match, so it must be harmless.
+  int harmless = 0;
   for (size_t at : {start, start + 1, start + size / 3, start + size / 2, start + size - 2}) {
     for (unsigned char mask : {0x01, 0x10, 0xFF}) {
       std::string bad = z;
       bad[at] = char(bad[at] ^ mask);
       spit(path("bad.npz"), bad);
-      const std::string m = inputErrorOf([&] { trj::readNpz(path("bad.npz")); });
-      EXPECT_EQ(m.rfind(path("bad.npz") + ": entry 'poses': ", 0), 0u) << m;
-      EXPECT_NE(m.find("corrupt"), std::string::npos) << m;
+      try {
+        expectSame(trj::readNpz(path("bad.npz")).at("poses"), a.at("poses"), "byte " + std::to_string(at));
+        ++harmless;
+      } catch (const InputError& e) {
+        const std::string m = e.what();
+        EXPECT_EQ(m.rfind(path("bad.npz") + ": entry 'poses': ", 0), 0u) << m;
+        EXPECT_NE(m.find("corrupt"), std::string::npos) << m;
+      }
     }
   }
+  EXPECT_LE(harmless, 2);
   // A size claim deflate cannot back is refused before anything is allocated.
   std::string huge = z;
   const size_t cd = size_t(rdle(z, z.size() - 6, 4));
@@ -728,6 +713,79 @@ TEST_F(Npz, CorruptDeflatedEntriesAreCaught) {
   spit(path("huge.npz"), huge);
   EXPECT_NE(inputErrorOf([&] { trj::readNpz(path("huge.npz")); }).find("more than deflate can produce"),
             std::string::npos);
+}
+
+// ---- NpzReader: typed access to the entries of a known layout --------------------------
+
+TEST_F(Npz, ReaderConvertsCheckedEntries) {
+  NpzArchive a;
+  std::vector<double> blend(4 * 3 * 2);
+  for (size_t i = 0; i < blend.size(); ++i) blend[i] = double(i) + 0.5;
+  a["blend"] = NpyArray::fromDoubles(blend, {4, 3, 2}, DType::f4);
+  a["trans"] = NpyArray::fromDoubles({1, 2, 3, 4, 5, 6}, {2, 3});
+  a["faces"] = NpyArray::fromInt64({0, 1, 2, 2, 1, 3}, {2, 3}, DType::u4);
+  a["whole"] = NpyArray::fromDoubles({4, -2}, {2});
+  a["rate"] = NpyArray::fromInt64({60}, {1, 1}, DType::i4);
+  a["gender"] = NpyArray::fromString("female", false);
+  a["empty"] = NpyArray::fromDoubles({}, {0, 3});
+  trj::writeNpz(path("r.npz"), a, true);
+  const trj::NpzReader npz(path("r.npz"));
+  constexpr int64_t any = trj::NpzReader::kAny;
+
+  // (V,3,K) flattens to (3V) x K with row 3v + c = coordinate c of vertex v, exactly.
+  const trj::NpzReader::RowMatrix B = npz.matrix("blend", {4, 3, any});
+  ASSERT_EQ(B.rows(), 12);
+  ASSERT_EQ(B.cols(), 2);
+  for (int v = 0; v < 4; ++v)
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < 2; ++k) EXPECT_EQ(B(3 * v + c, k), double(float(blend[size_t((v * 3 + c) * 2 + k)])));
+  EXPECT_EQ(npz.matrix("trans", {{any, 4}, {2, any}}), a["trans"].toMatrix());
+  EXPECT_EQ(npz.matrix("empty", {any, 3}).rows(), 0);
+  const std::vector<float> f = npz.floats("blend", {4, 3, 2});
+  EXPECT_EQ(f[5], 5.5f);
+  EXPECT_EQ(npz.integers("faces", {any, 3}), (std::vector<int64_t>{0, 1, 2, 2, 1, 3}));
+  EXPECT_EQ(npz.integers("whole", {2}), (std::vector<int64_t>{4, -2}));
+  EXPECT_EQ(npz.doubles("whole", {any}), (std::vector<double>{4, -2}));
+  EXPECT_EQ(npz.number("rate"), 60.0);
+  EXPECT_EQ(npz.text("gender"), "female");
+  EXPECT_TRUE(npz.has("rate"));
+  EXPECT_FALSE(npz.has("poses"));
+  EXPECT_EQ(npz.where("rate"), path("r.npz") + ": entry 'rate'");
+  EXPECT_EQ(npz.entries().size(), a.size());
+  // The same over an archive already in memory.
+  EXPECT_EQ(trj::NpzReader(a, "mem.npz").number("rate"), 60.0);
+}
+
+TEST_F(Npz, ReaderErrorsNameFileEntryFoundAndExpected) {
+  NpzArchive a;
+  std::vector<double> p(4 * 6, 0.0);
+  p[9] = std::numeric_limits<double>::infinity();
+  a["poses"] = NpyArray::fromDoubles(p, {4, 6});
+  a["trans"] = NpyArray::fromDoubles(std::vector<double>(8, 0.0), {4, 2});
+  a["flags"] = NpyArray::fromDoubles({1, 0}, {2}, DType::b1);
+  a["name"] = NpyArray::fromString("walk");
+  a["half"] = NpyArray::fromDoubles({0.5, 1}, {2});
+  a["huge"] = NpyArray::fromDoubles({1e300}, {1});
+  const trj::NpzReader npz(std::move(a), "m.npz");
+  constexpr int64_t any = trj::NpzReader::kAny;
+  auto error = [](auto f) { return inputErrorOf(f); };
+  EXPECT_EQ(error([&] { npz.matrix("betas", {any, 3}); }),
+            "m.npz: missing entry 'betas' (the archive has: flags, half, huge, name, poses, trans)");
+  EXPECT_EQ(error([&] { npz.matrix("trans", {4, 3}); }), "m.npz: entry 'trans': has shape (4, 2), expected (4, 3)");
+  EXPECT_EQ(error([&] { npz.matrix("trans", {{any, 3}, {any, 6}}); }),
+            "m.npz: entry 'trans': has shape (4, 2), expected (any, 3) or (any, 6)");
+  EXPECT_EQ(error([&] { npz.matrix("trans", {4, 3}, "(N,3) metres"); }),
+            "m.npz: entry 'trans': has shape (4, 2), expected (N,3) metres");
+  EXPECT_EQ(error([&] { npz.doubles("trans", {8}); }), "m.npz: entry 'trans': has shape (4, 2), expected (8,)");
+  EXPECT_EQ(error([&] { npz.matrix("poses", {4, 6}); }),
+            "m.npz: entry 'poses': contains a non-finite value (inf at [1, 3])");
+  EXPECT_EQ(error([&] { npz.floats("huge", {1}); }), "m.npz: entry 'huge': contains a non-finite value (1e+300 at [0])");
+  EXPECT_EQ(error([&] { npz.doubles("flags", {2}); }), "m.npz: entry 'flags': has dtype bool, expected numbers");
+  EXPECT_EQ(error([&] { npz.number("name"); }), "m.npz: entry 'name': has dtype <U4 (a string array), expected numbers");
+  EXPECT_EQ(error([&] { npz.integers("half", {2}); }), "m.npz: entry 'half': element 0 is 0.5, expected a whole number");
+  EXPECT_EQ(error([&] { npz.number("trans"); }), "m.npz: entry 'trans': has shape (4, 2), expected one number");
+  EXPECT_EQ(error([&] { npz.text("trans"); }), "m.npz: entry 'trans': is float64 (4, 2), expected a string ('<U' or '|S')");
+  EXPECT_NE(error([&] { trj::NpzReader(path("none.npz")); }).find("none.npz: no such file"), std::string::npos);
 }
 
 }  // namespace

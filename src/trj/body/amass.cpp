@@ -13,35 +13,6 @@ namespace trj {
 
 namespace {
 
-std::string entryWhere(const std::string& path, const std::string& name) {
-  return path + ": entry '" + name + "'";
-}
-
-bool isString(const NpyArray& a) { return a.dtype == DType::unicode || a.dtype == DType::bytes; }
-
-std::vector<double> finiteDoubles(const NpyArray& a, const std::string& where) {
-  if (isString(a)) throw InputError(where, "is a string array, expected numbers");
-  std::vector<double> v = a.toDoubles(where);
-  for (double x : v)
-    if (!std::isfinite(x)) throw InputError(where, "contains a non-finite value");
-  return v;
-}
-
-RowMatrixXd matrixEntry(const NpzArchive& a, const std::string& name, const std::string& path,
-                        int64_t rows /* -1 any */, const std::vector<int64_t>& colsAllowed /* empty any */,
-                        const std::string& expected) {
-  const std::string where = entryWhere(path, name);
-  const NpyArray& e = npzEntry(a, name, path);
-  bool ok = e.ndim() == 2 && (rows < 0 || e.shape[0] == rows);
-  if (ok && !colsAllowed.empty())
-    ok = std::find(colsAllowed.begin(), colsAllowed.end(), e.shape[1]) != colsAllowed.end();
-  if (!ok) throw InputError(where, "has shape " + shapeString(e.shape) + ", expected " + expected);
-  std::vector<double> v = finiteDoubles(e, where);
-  RowMatrixXd m(e.shape[0], e.shape[1]);
-  if (!v.empty()) std::copy(v.begin(), v.end(), m.data());
-  return m;
-}
-
 std::string cleanGender(std::string g) {
   while (!g.empty() && (g.back() == ' ' || g.back() == '\0')) g.pop_back();
   // str(b'male') == "b'male'": files written by scripts that formatted bytes.
@@ -80,15 +51,15 @@ void checkFrames(const Motion& m, const std::string& where) {
 }  // namespace
 
 Motion loadAmass(const std::string& path) {
-  const NpzArchive a = readNpz(path);
+  const NpzReader npz(path);
+  constexpr int64_t any = NpzReader::kAny;
   Motion m;
   m.skeleton = smplhSkeleton();
   m.name = std::filesystem::path(path).stem().string();
 
-  RowMatrixXd poses = matrixEntry(a, "poses", path, -1, {156, 165},
-                                  "(N,156) SMPL-H or (N,165) SMPL-X axis-angle");
+  RowMatrixXd poses = npz.matrix("poses", {{any, 156}, {any, 165}}, "(N,156) SMPL-H or (N,165) SMPL-X axis-angle");
   const int64_t N = poses.rows();
-  if (N < 1) throw InputError(entryWhere(path, "poses"), "has no frames");
+  if (N < 1) throw InputError(npz.where("poses"), "has no frames");
   if (poses.cols() == 156) {
     m.poses = std::move(poses);
   } else {
@@ -96,39 +67,21 @@ Motion loadAmass(const std::string& path) {
     m.poses.leftCols(66) = poses.leftCols(66);          // body joints 0-21
     m.poses.middleCols(66, 90) = poses.middleCols(75, 90);  // hands: SMPL-X 25-54 -> 22-51
   }
-  m.trans = matrixEntry(a, "trans", path, N, {3}, "(" + std::to_string(N) + ",3) (one row per pose)");
+  m.trans = npz.matrix("trans", {N, 3}, "(" + std::to_string(N) + ",3) (one row per pose)");
 
-  {
-    const std::string where = entryWhere(path, "betas");
-    const NpyArray& e = npzEntry(a, "betas", path);
-    bool ok = (e.ndim() == 1 && e.shape[0] >= 1) || (e.ndim() == 2 && e.shape[0] == 1 && e.shape[1] >= 1);
-    if (!ok) throw InputError(where, "has shape " + shapeString(e.shape) + ", expected (S,) with S >= 1");
-    std::vector<double> b = finiteDoubles(e, where);
-    m.betas = Eigen::Map<const Eigen::VectorXd>(b.data(), Eigen::Index(b.size()));
-  }
+  const std::vector<double> betas = npz.doubles("betas", {{any}, {1, any}}, "(S,) with S >= 1");
+  if (betas.empty()) throw InputError(npz.where("betas"), "is empty, expected (S,) with S >= 1");
+  m.betas = Eigen::Map<const Eigen::VectorXd>(betas.data(), Eigen::Index(betas.size()));
 
-  {
-    const char* key = a.count("mocap_framerate") ? "mocap_framerate"
-                      : a.count("mocap_frame_rate") ? "mocap_frame_rate" : nullptr;
-    if (!key)
-      throw InputError(path, "missing entry 'mocap_framerate' (or 'mocap_frame_rate' in SMPL-X files)");
-    const std::string where = entryWhere(path, key);
-    const NpyArray& e = a.at(key);
-    if (e.numel() != 1) throw InputError(where, "has shape " + shapeString(e.shape) + ", expected one number");
-    double fps = finiteDoubles(e, where)[0];
-    if (!(fps > 0)) throw InputError(where, "is " + std::to_string(fps) + ", expected a positive frame rate");
-    m.fps = fps;
-  }
+  const char* rate = npz.has("mocap_framerate") ? "mocap_framerate"
+                     : npz.has("mocap_frame_rate") ? "mocap_frame_rate" : nullptr;
+  if (!rate) throw InputError(path, "missing entry 'mocap_framerate' (or 'mocap_frame_rate' in SMPL-X files)");
+  m.fps = npz.number(rate);
+  if (!(m.fps > 0)) throw InputError(npz.where(rate), "is " + std::to_string(m.fps) + ", expected a positive frame rate");
 
-  if (a.count("dmpls")) {
-    m.dmpls = matrixEntry(a, "dmpls", path, N, {}, "(" + std::to_string(N) + ",D) (one row per pose)");
-  }
-  if (a.count("gender")) {
-    const std::string where = entryWhere(path, "gender");
-    const NpyArray& g = a.at("gender");
-    if (!isString(g) || g.numel() != 1)
-      throw InputError(where, "expected a string ('<U' or '|S'), found shape " + shapeString(g.shape));
-    m.gender = cleanGender(g.toString(where));
+  if (npz.has("dmpls")) m.dmpls = npz.matrix("dmpls", {N, any}, "(" + std::to_string(N) + ",D) (one row per pose)");
+  if (npz.has("gender")) {
+    m.gender = cleanGender(npz.text("gender"));
     if (m.gender.empty()) m.gender = "neutral";
   }
   return m;

@@ -13,7 +13,7 @@
 
 namespace trj {
 
-/// Reads an AMASS .npz (DESIGN.md section 7) into a Motion on SMPL-H's 52-joint tree.
+/// Reads an AMASS .npz (docs/method.md section 7) into a Motion on SMPL-H's 52-joint tree.
 /// Entries:
 ///   poses  (N,156) SMPL-H axis-angle, or (N,165) SMPL-X: SMPL-X's joints 0-21 (body)
 ///          become joints 0-21, its hand joints 25-39 / 40-54 become SMPL-H's 22-36 /
@@ -52,7 +52,7 @@ struct GlobalMotion {
   RowMatrixXd trans;        ///< N x 3 root translation (metres)
 };
 
-/// The networks' training convention (DESIGN.md section 4, "Global motion"): a copy
+/// The networks' training convention (docs/method.md section 4, "Global motion"): a copy
 /// with the root orientation (pose columns 0:3) and the translation set to zero. When
 /// `removed` is given it receives the original root orientation and translation, so
 /// that restoreGlobalMotion (or retargeting) can re-apply them.

@@ -13,41 +13,6 @@ namespace {
 
 constexpr int64_t kUint32Max = 4294967295LL;
 
-std::string entryWhere(const std::string& path, const std::string& name) {
-  return path + ": entry '" + name + "'";
-}
-
-bool isString(const NpyArray& a) { return a.dtype == DType::unicode || a.dtype == DType::bytes; }
-
-/// Checks that `a` has `ndim` dimensions and, where `want[i]` >= 0, that size.
-void expectShape(const NpyArray& a, const std::vector<int64_t>& want, const std::string& where,
-                 const std::string& expected) {
-  bool ok = a.ndim() == int(want.size());
-  for (size_t i = 0; ok && i < want.size(); ++i)
-    if (want[i] >= 0 && a.shape[i] != want[i]) ok = false;
-  if (!ok) throw InputError(where, "has shape " + shapeString(a.shape) + ", expected " + expected);
-}
-
-std::vector<double> finiteDoubles(const NpyArray& a, const std::string& where) {
-  if (isString(a)) throw InputError(where, "is a string array, expected numbers");
-  std::vector<double> v = a.toDoubles(where);
-  for (double x : v)
-    if (!std::isfinite(x)) throw InputError(where, "contains a non-finite value");
-  return v;
-}
-
-RowMatrixXd toRowMatrix(const std::vector<double>& v, Eigen::Index rows, Eigen::Index cols) {
-  TRJ_ASSERT(Eigen::Index(v.size()) == rows * cols, "array size mismatch");
-  RowMatrixXd m(rows, cols);
-  if (!v.empty()) std::copy(v.begin(), v.end(), m.data());
-  return m;
-}
-
-std::vector<int64_t> integers(const NpyArray& a, const std::string& where) {
-  if (isString(a)) throw InputError(where, "is a string array, expected integers");
-  return a.toInt64(where);
-}
-
 Skeleton skeletonFor(const std::vector<int>& parents) {
   int J = int(parents.size());
   Skeleton s;
@@ -57,16 +22,6 @@ Skeleton skeletonFor(const std::vector<int>& parents) {
     for (int j = 0; j < J; ++j) s.names.push_back("joint" + std::to_string(j));
   s.parents = parents;
   return s;
-}
-
-/// (V,3,K) entry -> (3V) x K, row 3v + c (the C-order bytes are already in that layout).
-RowMatrixXd readBlendShapes(const NpzArchive& a, const std::string& name, const std::string& path,
-                            int64_t V, int64_t K /* -1: any */) {
-  const std::string where = entryWhere(path, name);
-  const NpyArray& e = npzEntry(a, name, path);
-  std::string expected = "(" + std::to_string(V) + ",3," + (K < 0 ? "K" : std::to_string(K)) + ")";
-  expectShape(e, {V, 3, K}, where, expected);
-  return toRowMatrix(finiteDoubles(e, where), 3 * V, e.shape[2]);
 }
 
 NpyArray floatArray(const RowMatrixXd& m, std::vector<int64_t> shape, bool f32) {
@@ -106,17 +61,16 @@ void validateBodyModel(const BodyModel& m, const std::string& where) {
 }
 
 BodyModel loadBodyModel(const std::string& path) {
-  const NpzArchive a = readNpz(path);
+  const NpzReader npz(path);
+  constexpr int64_t any = NpzReader::kAny;
   BodyModel m;
 
   // Joints first: the kintree fixes J.
   {
-    const std::string where = entryWhere(path, "kintree_table");
-    const NpyArray& e = npzEntry(a, "kintree_table", path);
-    expectShape(e, {2, -1}, where, "(2,J)");
-    const int64_t J = e.shape[1];
+    const std::string where = npz.where("kintree_table");
+    const std::vector<int64_t> k = npz.integers("kintree_table", {2, any}, "(2,J)");
+    const int64_t J = int64_t(k.size()) / 2;
     if (J < 1) throw InputError(where, "has no joints");
-    std::vector<int64_t> k = integers(e, where);
     std::vector<int> parents(static_cast<size_t>(J));
     for (int64_t j = 0; j < J; ++j) {
       int64_t p = k[size_t(j)];
@@ -138,72 +92,45 @@ BodyModel loadBodyModel(const std::string& path) {
   }
   const int64_t J = m.skeleton.numJoints();
 
-  {
-    const std::string where = entryWhere(path, "v_template");
-    const NpyArray& e = npzEntry(a, "v_template", path);
-    expectShape(e, {-1, 3}, where, "(V,3)");
-    if (e.shape[0] < 1) throw InputError(where, "has no vertices");
-    RowMatrixXd t = toRowMatrix(finiteDoubles(e, where), e.shape[0], 3);
-    m.v_template = t;
-  }
+  m.v_template = npz.matrix("v_template", {any, 3}, "(V,3)");
+  if (m.v_template.rows() < 1) throw InputError(npz.where("v_template"), "has no vertices");
   const int64_t V = m.v_template.rows();
+  const std::string vj = " (J = " + std::to_string(J) + " from kintree_table, V = " + std::to_string(V) +
+                         " from v_template)";
 
   {
-    const std::string where = entryWhere(path, "f");
-    const NpyArray& e = npzEntry(a, "f", path);
-    expectShape(e, {-1, 3}, where, "(F,3)");
-    std::vector<int64_t> f = integers(e, where);
-    m.faces.resize(e.shape[0], 3);
+    const std::vector<int64_t> f = npz.integers("f", {any, 3}, "(F,3)");
+    m.faces.resize(Eigen::Index(f.size() / 3), 3);
     for (size_t i = 0; i < f.size(); ++i) {
       if (f[i] < 0 || f[i] >= V)
-        throw InputError(where, "face " + std::to_string(i / 3) + " has vertex index " +
-                                    std::to_string(f[i]) + " (v_template has " +
-                                    std::to_string(V) + " vertices)");
+        throw InputError(npz.where("f"), "face " + std::to_string(i / 3) + " has vertex index " +
+                                             std::to_string(f[i]) + " (v_template has " +
+                                             std::to_string(V) + " vertices)");
       m.faces.data()[i] = int(f[i]);
     }
   }
 
-  m.shapedirs = readBlendShapes(a, "shapedirs", path, V, -1);
-  {
-    const NpyArray& e = npzEntry(a, "posedirs", path);
-    if (e.ndim() == 3 && e.shape[0] == V && e.shape[1] == 3 && e.shape[2] != 9 * (J - 1))
-      throw InputError(entryWhere(path, "posedirs"),
-                       "has " + std::to_string(e.shape[2]) + " components, expected 9 (J - 1) = " +
-                           std::to_string(9 * (J - 1)) + " for the " + std::to_string(J) +
-                           " joints of kintree_table");
-    m.posedirs = readBlendShapes(a, "posedirs", path, V, 9 * (J - 1));
-  }
-  {
-    const std::string where = entryWhere(path, "J_regressor");
-    const NpyArray& e = npzEntry(a, "J_regressor", path);
-    expectShape(e, {J, V}, where,
-                "(" + std::to_string(J) + "," + std::to_string(V) +
-                    ") dense (J from kintree_table, V from v_template; scipy.sparse is not supported)");
-    m.J_regressor = toRowMatrix(finiteDoubles(e, where), J, V);
-  }
-  {
-    const std::string where = entryWhere(path, "weights");
-    const NpyArray& e = npzEntry(a, "weights", path);
-    expectShape(e, {V, J}, where, "(" + std::to_string(V) + "," + std::to_string(J) + ")");
-    m.weights = toRowMatrix(finiteDoubles(e, where), V, J);
-  }
-  if (a.count("eigvec")) m.dmpl_eigvec = readBlendShapes(a, "eigvec", path, V, -1);
-  if (a.count("gender")) {
-    const NpyArray& g = a.at("gender");
-    if (isString(g)) m.gender = g.toString(entryWhere(path, "gender"));
+  m.shapedirs = npz.matrix("shapedirs", {V, 3, any}, "(" + std::to_string(V) + ",3,S)" + vj);
+  m.posedirs = npz.matrix("posedirs", {V, 3, 9 * (J - 1)},
+                          "(" + std::to_string(V) + ",3," + std::to_string(9 * (J - 1)) + "): 9 (J - 1) components" + vj);
+  m.J_regressor = npz.matrix("J_regressor", {J, V},
+                             "(" + std::to_string(J) + "," + std::to_string(V) + ") dense" + vj +
+                                 "; scipy.sparse is not supported");
+  m.weights = npz.matrix("weights", {V, J}, "(" + std::to_string(V) + "," + std::to_string(J) + ")" + vj);
+  if (npz.has("eigvec")) m.dmpl_eigvec = npz.matrix("eigvec", {V, 3, any}, "(" + std::to_string(V) + ",3,D)" + vj);
+  if (npz.has("gender")) {  // a gender that is not a string is ignored
+    const DType g = npz.entry("gender").dtype;
+    if (g == DType::unicode || g == DType::bytes) m.gender = npz.text("gender");
   }
   return m;
 }
 
 void loadDmpl(BodyModel& model, const std::string& path) {
-  const NpzArchive a = readNpz(path);
-  const NpyArray& e = npzEntry(a, "eigvec", path);
+  const NpzReader npz(path);
   const int64_t V = model.numVertices();
-  if (e.ndim() == 3 && e.shape[0] != V)
-    throw InputError(entryWhere(path, "eigvec"), "has " + std::to_string(e.shape[0]) +
-                                                     " vertices, the body model has " +
-                                                     std::to_string(V));
-  model.dmpl_eigvec = readBlendShapes(a, "eigvec", path, V, -1);
+  model.dmpl_eigvec = npz.matrix("eigvec", {V, 3, NpzReader::kAny},
+                                 "(" + std::to_string(V) + ",3,D) (V = " + std::to_string(V) +
+                                     " vertices, as in the body model)");
 }
 
 void saveBodyModel(const BodyModel& m, const std::string& path, const BodyModelFileOptions& o) {

@@ -47,7 +47,7 @@ struct BodyModelFileOptions {
   bool compress = true;        ///< deflate entries (np.savez_compressed)
 };
 
-/// Reads a body model .npz in the SMPL/SMPL-H layout (DESIGN.md section 7):
+/// Reads a body model .npz in the SMPL/SMPL-H layout (docs/method.md section 7):
 ///   v_template (V,3)  f (F,3)  shapedirs (V,3,S)  posedirs (V,3,9(J-1))
 ///   J_regressor (J,V) dense    weights (V,J)      kintree_table (2,J)
 /// Row 0 of kintree_table holds the parents (the root's is -1 or 4294967295), row 1

@@ -319,20 +319,17 @@ void saveBuiltinBody(const BuiltinBody& body, const std::string& npzPath, const 
 BuiltinBody loadBuiltinBody(const std::string& npzPath) {
   BuiltinBody b;
   b.model = loadBodyModel(npzPath);
-  NpzArchive a = readNpz(npzPath);
-  auto it = a.find("softness");
-  if (it == a.end()) {
+  const NpzReader npz(npzPath);
+  if (!npz.has("softness")) {
     b.softness = softnessFromWeights(b.model);
     return b;
   }
-  const std::string where = npzPath + ": entry 'softness'";
-  const NpyArray& e = it->second;
-  if (e.ndim() != 1 || e.shape[0] != b.model.numVertices())
-    throw InputError(where, "expected shape (" + std::to_string(b.model.numVertices()) + ",)");
-  std::vector<double> v = e.toDoubles(where);
+  const int64_t V = b.model.numVertices();
+  const std::vector<double> v = npz.doubles("softness", {V}, "(" + std::to_string(V) + ",) (one value per vertex)");
   b.softness = Eigen::Map<const Eigen::VectorXd>(v.data(), Eigen::Index(v.size()));
-  if (!b.softness.allFinite() || b.softness.minCoeff() < 0 || b.softness.maxCoeff() > 1)
-    throw InputError(where, "softness values must be finite and in [0, 1]");
+  if (b.softness.minCoeff() < 0 || b.softness.maxCoeff() > 1)
+    throw InputError(npz.where("softness"), "holds values from " + std::to_string(b.softness.minCoeff()) + " to " +
+                                                std::to_string(b.softness.maxCoeff()) + ", expected values in [0, 1]");
   return b;
 }
 

@@ -109,15 +109,7 @@ Sequence loadSequence(const Dataset& d, int index) {
   TRJ_ASSERT(index >= 0 && index < int(d.sequences.size()), "sequence index out of range");
   const SequenceInfo& info = d.sequences[size_t(index)];
   std::string path = (fs::path(d.folder) / info.file).string();
-  NpzArchive a = readNpz(path);
-  auto entry = [&](const std::string& name) -> const NpyArray& { return npzEntry(a, name, path); };
-  auto where = [&](const std::string& name) { return path + ": entry '" + name + "'"; };
-  auto expectShape = [&](const std::string& name, const std::vector<int64_t>& shape) {
-    const NpyArray& e = entry(name);
-    if (e.shape != shape)
-      throw InputError(where(name), "has shape " + shapeString(e.shape) + ", expected " + shapeString(shape));
-    return &e;
-  };
+  const NpzReader npz(path);
   const int T = info.frames, V = info.vertices, F = info.faces, J = d.skeleton.numJoints();
   Sequence s;
   s.name = info.name;
@@ -126,32 +118,21 @@ Sequence loadSequence(const Dataset& d, int index) {
   s.split = info.split;
   s.fps = info.fps;
   s.parents = d.skeleton.parents;
-  auto rv = expectShape("rest_vertices", {V, 3})->toDoubles(where("rest_vertices"));
-  s.rest.V.resize(V, 3);
-  std::copy(rv.begin(), rv.end(), s.rest.V.data());
-  auto f = expectShape("faces", {F, 3})->toInt64(where("faces"));
+  s.rest.V = npz.matrix("rest_vertices", {V, 3});
+  const std::vector<int64_t> f = npz.integers("faces", {F, 3});
   s.rest.F.resize(F, 3);
   for (size_t i = 0; i < f.size(); ++i) {
-    if (f[i] < 0 || f[i] >= V) throw InputError(where("faces"), "index " + std::to_string(f[i]) + " is out of range");
+    if (f[i] < 0 || f[i] >= V)
+      throw InputError(npz.where("faces"), "index " + std::to_string(f[i]) + " is out of range (the rest mesh has " +
+                                               std::to_string(V) + " vertices)");
     s.rest.F.data()[i] = int(f[i]);
   }
-  auto verts = expectShape("vertices", {T, V, 3})->toDoubles(where("vertices"));
-  s.vertices.assign(verts.begin(), verts.end());
-  auto matrix = [&](const std::string& name, int cols) {
-    auto v = expectShape(name, {T, cols})->toDoubles(where(name));
-    RowMatrixXd m(T, cols);
-    std::copy(v.begin(), v.end(), m.data());
-    return m;
-  };
-  s.poses = matrix("poses", 3 * J);
-  s.rootOrient = matrix("root_orient", 3);
-  s.trans = matrix("trans", 3);
-  auto b = entry("betas").toDoubles(where("betas"));
-  s.betas = Eigen::Map<Eigen::VectorXd>(b.data(), Eigen::Index(b.size()));
-  for (float x : s.vertices)
-    if (!std::isfinite(x)) throw InputError(where("vertices"), "holds a non-finite value");
-  if (!s.poses.allFinite() || !s.rest.V.allFinite() || !s.betas.allFinite())
-    throw InputError(path, "holds non-finite values");
+  s.vertices = npz.floats("vertices", {T, V, 3});
+  s.poses = npz.matrix("poses", {T, 3 * J});
+  s.rootOrient = npz.matrix("root_orient", {T, 3});
+  s.trans = npz.matrix("trans", {T, 3});
+  const std::vector<double> b = npz.doubles("betas", {NpzReader::kAny});
+  s.betas = Eigen::Map<const Eigen::VectorXd>(b.data(), Eigen::Index(b.size()));
   return s;
 }
 

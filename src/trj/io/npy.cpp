@@ -6,11 +6,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <new>
 #include <ostream>
+#include <set>
 #include <sstream>
 #include <string_view>
 #include <type_traits>
@@ -786,24 +788,30 @@ void writeNpy(const std::string& path, const NpyArray& a) {
 NpzArchive readNpz(const std::string& path) { return parseNpz(readBinaryFile(path), path); }
 
 NpzArchive parseNpz(const std::string& bytes, const std::string& path) {
-  const std::vector<ZipEntry> members = listZipEntries(bytes, path);
-  NpzArchive out;
-  std::string scratch;
-  for (const ZipEntry& m : members) {
+  const ZipReader zip(bytes, path);
+  // Every name is checked first, so that the member at fault is named even when
+  // libzip's consistency check failed too.
+  std::set<std::string> names;
+  std::vector<std::pair<std::string, const ZipMember*>> arrays;
+  for (const ZipMember& m : zip.members()) {
     const std::string& name = m.name;
-    if (name.size() <= 4 || name.compare(name.size() - 4, 4, ".npy") != 0 ||
-        name.rfind("__MACOSX/", 0) == 0) {  // not an array, or a macOS resource fork
-      // Still checked, so that a corrupt name cannot make an array vanish silently.
-      checkZipLocalHeader(bytes, m, path + ": member '" + excerpt(name, 200) + "'");
-      continue;
-    }
-    const std::string key = name.substr(0, name.size() - 4);
+    const bool isArray = name.size() > 4 && name.compare(name.size() - 4, 4, ".npy") == 0 &&
+                         name.rfind("__MACOSX/", 0) != 0;  // not a macOS resource fork
+    const std::string key = isArray ? name.substr(0, name.size() - 4) : name;
+    const std::string where = path + (isArray ? ": entry '" : ": member '") + excerpt(key, 200) + "'";
+    if (!names.insert(name).second) throw InputError(where, "appears twice in the archive");
+    if (!isArray) continue;  // other members are still checked by libzip's consistency checks
+    zip.checkMember(m, where);
+    arrays.emplace_back(key, &m);
+  }
+  zip.checkConsistent();
+  NpzArchive out;
+  for (const auto& [key, m] : arrays) {
     const std::string where = path + ": entry '" + excerpt(key, 200) + "'";
-    if (out.count(key) != 0) throw InputError(where, "appears twice in the archive");
     try {
-      out.emplace(key, parseNpyView(zipEntryData(bytes, m, scratch, where), where));
+      out.emplace(key, parseNpyView(zip.read(*m, where), where));
     } catch (const std::bad_alloc&) {
-      throw RuntimeFailure(where + ": out of memory (" + std::to_string(m.size) + " bytes)");
+      throw RuntimeFailure(where + ": out of memory (" + std::to_string(m->size) + " bytes)");
     }
   }
   return out;
@@ -811,19 +819,22 @@ NpzArchive parseNpz(const std::string& bytes, const std::string& path) {
 
 void writeNpz(const std::string& path, const NpzArchive& entries, bool compress, bool zip64) {
   std::vector<std::string> headers;
+  std::vector<ZipWriteMember> members;
   headers.reserve(entries.size());
+  members.reserve(entries.size());
   for (const auto& [name, a] : entries) {
     TRJ_ASSERT(!name.empty(), "writeNpz: an entry has an empty name");
     headers.push_back(npyHeader(a));
+    members.push_back({name + ".npy",
+                       {headers.back(), std::string_view(reinterpret_cast<const char*>(a.data.data()), a.data.size())}});
   }
+  const std::time_t now = std::time(nullptr);
   writeFileAtomic(path, [&](std::ostream& out) {
-    ZipWriter zip(out, zip64);
-    size_t i = 0;
-    for (const auto& [name, a] : entries) {
-      const std::string_view data(reinterpret_cast<const char*>(a.data.data()), a.data.size());
-      zip.add(name + ".npy", {headers[i++], data}, compress);
+    try {
+      writeZip(out, members, compress, zip64, now);
+    } catch (const RuntimeFailure& e) {
+      throw RuntimeFailure(path + ": " + e.what());
     }
-    zip.finish();
   });
 }
 
@@ -833,6 +844,143 @@ const NpyArray& npzEntry(const NpzArchive& a, const std::string& name, const std
   std::string have;
   for (const auto& [key, value] : a) have += (have.empty() ? "" : ", ") + key;
   throw InputError(path, "missing entry '" + name + "' (the archive has: " + (have.empty() ? "nothing" : have) + ")");
+}
+
+// ---- NpzReader ------------------------------------------------------------------
+
+NpzShapes::NpzShapes(std::initializer_list<std::initializer_list<int64_t>> alternatives) {
+  for (const auto& shape : alternatives) alternatives_.emplace_back(shape);
+}
+
+bool NpzShapes::accepts(const std::vector<int64_t>& shape) const {
+  for (const std::vector<int64_t>& want : alternatives_) {
+    bool ok = want.size() == shape.size();
+    for (size_t i = 0; ok && i < want.size(); ++i) ok = want[i] == NpzReader::kAny || want[i] == shape[i];
+    if (ok) return true;
+  }
+  return false;
+}
+
+std::string NpzShapes::describe() const {
+  std::string out;
+  for (const std::vector<int64_t>& want : alternatives_) {
+    std::string s = "(";
+    for (size_t i = 0; i < want.size(); ++i)
+      s += (i > 0 ? ", " : "") + (want[i] == NpzReader::kAny ? std::string("any") : std::to_string(want[i]));
+    s += want.size() == 1 ? ",)" : ")";
+    out += (out.empty() ? "" : " or ") + s;
+  }
+  return out;
+}
+
+NpzReader::NpzReader(const std::string& path) : entries_(readNpz(path)), path_(path) {}
+
+NpzReader::NpzReader(NpzArchive entries, std::string path) : entries_(std::move(entries)), path_(std::move(path)) {}
+
+std::string NpzReader::where(const std::string& name) const { return path_ + ": entry '" + name + "'"; }
+
+const NpyArray& NpzReader::entry(const std::string& name) const { return npzEntry(entries_, name, path_); }
+
+const NpyArray& NpzReader::entry(const std::string& name, const NpzShapes& shapes, const std::string& expected) const {
+  const NpyArray& e = entry(name);
+  if (!shapes.accepts(e.shape))
+    throw InputError(where(name), "has shape " + shapeString(e.shape) + ", expected " +
+                                      (expected.empty() ? shapes.describe() : expected));
+  return e;
+}
+
+const NpyArray& NpzReader::numeric(const NpyArray& e, const std::string& name) const {
+  if (isStringType(e.dtype) || e.dtype == DType::b1)
+    throw InputError(where(name), "has dtype " + dtypeName(e.dtype, e.itemsize) +
+                                      (e.dtype == DType::b1 ? "" : " (a string array)") + ", expected numbers");
+  TRJ_ASSERT(e.data.size() == uint64_t(e.numel()) * uint64_t(e.itemsize),
+             "NpyArray data size does not match shape x itemsize");
+  return e;
+}
+
+namespace {
+
+/// "[0, 17]": the index of element `i` (C order) of an array of `shape`.
+std::string indexString(const std::vector<int64_t>& shape, int64_t i) {
+  std::vector<int64_t> index(shape.size());
+  for (size_t k = shape.size(); k-- > 0;) {
+    index[k] = shape[k] > 0 ? i % shape[k] : 0;
+    i = shape[k] > 0 ? i / shape[k] : 0;
+  }
+  std::string out = "[";
+  for (size_t k = 0; k < index.size(); ++k) out += (k > 0 ? ", " : "") + std::to_string(index[k]);
+  return out + "]";
+}
+
+[[noreturn]] void nonFinite(const NpyArray& e, const std::string& where, int64_t i, double v) {
+  std::ostringstream o;
+  o << v << " at " << indexString(e.shape, i);  // v is nan, inf, or beyond float's range
+  throw InputError(where, "contains a non-finite value (" + o.str() + ")");
+}
+
+/// Converts every element of numeric array `e` to double into `out` (numel() values),
+/// refusing non-finite ones.
+void finiteInto(const NpyArray& e, double* out, const std::string& where) {
+  forEachNumeric(e, [&](int64_t i, auto v) {
+    const double x = double(v);
+    if (!std::isfinite(x)) nonFinite(e, where, i, x);
+    out[i] = x;
+  });
+}
+
+}  // namespace
+
+NpzReader::RowMatrix NpzReader::matrix(const std::string& name, const NpzShapes& shapes,
+                                       const std::string& expected) const {
+  for (const std::vector<int64_t>& s : shapes.alternatives())
+    TRJ_ASSERT(s.size() >= 2, "NpzReader::matrix needs shapes of 2 or more dimensions");
+  const NpyArray& e = numeric(entry(name, shapes, expected), name);
+  int64_t rows = 1;
+  for (size_t i = 0; i + 1 < e.shape.size(); ++i) rows *= e.shape[i];
+  RowMatrix m(rows, e.shape.back());
+  finiteInto(e, m.data(), where(name));
+  return m;
+}
+
+std::vector<double> NpzReader::doubles(const std::string& name, const NpzShapes& shapes,
+                                       const std::string& expected) const {
+  const NpyArray& e = numeric(entry(name, shapes, expected), name);
+  std::vector<double> out(size_t(e.numel()));
+  finiteInto(e, out.data(), where(name));
+  return out;
+}
+
+std::vector<float> NpzReader::floats(const std::string& name, const NpzShapes& shapes,
+                                     const std::string& expected) const {
+  const NpyArray& e = numeric(entry(name, shapes, expected), name);
+  const std::string w = where(name);
+  std::vector<float> out(size_t(e.numel()));
+  forEachNumeric(e, [&](int64_t i, auto v) {
+    const float x = float(double(v));
+    if (!std::isfinite(x)) nonFinite(e, w, i, double(v));
+    out[size_t(i)] = x;
+  });
+  return out;
+}
+
+std::vector<int64_t> NpzReader::integers(const std::string& name, const NpzShapes& shapes,
+                                         const std::string& expected) const {
+  return numeric(entry(name, shapes, expected), name).toInt64(where(name));
+}
+
+double NpzReader::number(const std::string& name) const {
+  const NpyArray& e = entry(name);
+  if (e.numel() != 1) throw InputError(where(name), "has shape " + shapeString(e.shape) + ", expected one number");
+  double x = 0;
+  finiteInto(numeric(e, name), &x, where(name));
+  return x;
+}
+
+std::string NpzReader::text(const std::string& name) const {
+  const NpyArray& e = entry(name);
+  if (!isStringType(e.dtype) || e.numel() != 1)
+    throw InputError(where(name), "is " + describe(e) + ", expected a string ('<U' or '|S')");
+  return e.toString(where(name));
 }
 
 }  // namespace trj

@@ -11,11 +11,15 @@
 //   motion.npz: entry 'poses': data is 1200 bytes, header says (100, 156) float64 = 124800
 // Safe for untrusted input: sizes are checked against the data before any
 // allocation, and CRC-32s of .npz entries are verified.
-// The ZIP container itself lives in zip_archive.hpp (private to trj/io).
+// The ZIP container is read and written by libzip, through zip_archive.hpp
+// (private to trj/io); the .npy layer here is trj's own.
+// Readers of a known layout (AMASS motions, body models, datasets) go through
+// NpzReader: one call per entry checks its presence, dtype, shape and values.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <initializer_list>
 #include <map>
 #include <string>
 #include <vector>
@@ -102,23 +106,108 @@ void writeNpy(const std::string& path, const NpyArray& a);
 using NpzArchive = std::map<std::string, NpyArray>;
 
 /// Read every "<name>.npy" member (other members, folders and "__MACOSX/" entries
-/// are skipped). Throws InputError naming the file (and entry) on a missing or empty
-/// file, a file that is not a zip, a truncated or corrupt archive or entry (CRC
-/// mismatch, bad deflate data), an entry name given twice, or an entry that is not a
-/// valid .npy (see parseNpy).
+/// are skipped, though their records are checked too). Throws InputError naming the file (and
+/// the entry where one is at fault) on a missing or empty file, a file that is not a
+/// zip, a truncated or corrupt archive (records that disagree: libzip's consistency
+/// checks), a truncated or corrupt entry (CRC mismatch, bad deflate data, sizes the
+/// file cannot back), an entry name given twice, or an entry that is not a valid .npy
+/// (see parseNpy). As in numpy, a deflate stream that ends without its end marker is
+/// accepted when its size and CRC-32 match. RuntimeFailure if memory runs out.
 NpzArchive readNpz(const std::string& path);
 /// readNpz on an archive already in memory; `where` names it in errors.
 NpzArchive parseNpz(const std::string& bytes, const std::string& where);
-/// Write an archive atomically, one "<name>.npy" member per entry in name order,
-/// readable by np.load. `compress` deflates entries (np.savez_compressed); `zip64`
-/// gives every member ZIP64 extra fields and writes ZIP64 end records, as numpy's
-/// savez does (force_zip64); ZIP64 is used anyway where sizes need it. Entry names
-/// must be non-empty. Throws RuntimeFailure if the file cannot be written.
+/// Write an archive atomically (temporary file, then rename), one "<name>.npy" member
+/// per entry in name order, readable by np.load. `compress` deflates entries (zlib
+/// level 6, as np.savez_compressed); `zip64` gives every local header a ZIP64 extra
+/// field, as numpy's savez does (zipfile's force_zip64); ZIP64 is used anyway where
+/// sizes or offsets need it. Entry names must be non-empty UTF-8. Throws
+/// RuntimeFailure if the file cannot be written.
 void writeNpz(const std::string& path, const NpzArchive& entries, bool compress = false,
               bool zip64 = false);
 
 /// Entry `name` of `a`, or InputError("<path>: missing entry 'name' (the archive has: ...)").
 const NpyArray& npzEntry(const NpzArchive& a, const std::string& name, const std::string& path);
+
+/// The shapes an .npz entry may have: one shape, {N, 3}, or alternatives,
+/// {{NpzReader::kAny, 156}, {NpzReader::kAny, 165}}. Each holds one size per
+/// dimension; NpzReader::kAny accepts any size (0 too) in that dimension.
+class NpzShapes {
+ public:
+  NpzShapes(std::initializer_list<int64_t> shape) : alternatives_{std::vector<int64_t>(shape)} {}
+  NpzShapes(std::initializer_list<std::initializer_list<int64_t>> alternatives);
+  /// Whether `shape` is one of the alternatives.
+  bool accepts(const std::vector<int64_t>& shape) const;
+  /// "(any, 3)", "(any, 156) or (any, 165)".
+  std::string describe() const;
+  const std::vector<std::vector<int64_t>>& alternatives() const { return alternatives_; }
+
+ private:
+  std::vector<std::vector<int64_t>> alternatives_;
+};
+
+/// Typed access to the entries of one .npz file, for readers of a known layout: each
+/// call finds an entry, checks its dtype, shape and values, and converts it, e.g.
+///   const NpzReader npz(path);
+///   RowMatrix trans = npz.matrix("trans", {N, 3});
+/// Every error is an InputError naming the file and the entry, with what was found
+/// and what was expected:
+///   motion.npz: missing entry 'trans' (the archive has: betas, poses)
+///   motion.npz: entry 'trans': has shape (4, 2), expected (4, 3)
+///   motion.npz: entry 'poses': has dtype <U5, expected numbers
+///   motion.npz: entry 'poses': contains a non-finite value (nan at [0, 17])
+/// `expected`, where a call takes it, replaces the generated description of the
+/// shapes in the shape message ("(N,156) SMPL-H or (N,165) SMPL-X axis-angle").
+/// Conversions: number reads (matrix, doubles, floats, number) accept float and
+/// integer dtypes (integers beyond 2^53 round), integer reads accept integer dtypes
+/// and floats holding whole numbers; bool and string entries are refused by both.
+class NpzReader {
+ public:
+  static constexpr int64_t kAny = -1;  ///< any size, in an NpzShapes dimension
+  using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+  /// Reads `path` with readNpz (and throws what it throws).
+  explicit NpzReader(const std::string& path);
+  /// The entries of an archive already read; `path` names it in errors.
+  NpzReader(NpzArchive entries, std::string path);
+
+  const std::string& path() const { return path_; }
+  const NpzArchive& entries() const { return entries_; }
+  bool has(const std::string& name) const { return entries_.count(name) != 0; }
+  /// "<path>: entry '<name>'", the `where` of the errors about entry `name`.
+  std::string where(const std::string& name) const;
+
+  /// Entry `name`, unchecked. Throws InputError if it is missing (listing the entries).
+  const NpyArray& entry(const std::string& name) const;
+  /// Entry `name` with one of the `shapes`, any dtype. Throws InputError if it is
+  /// missing or has another shape.
+  const NpyArray& entry(const std::string& name, const NpzShapes& shapes, const std::string& expected = "") const;
+
+  /// A numeric entry of one of the `shapes` (each at least 2-d) with finite values, as a
+  /// matrix with the last dimension as columns and the others flattened into rows, C
+  /// order: (V,3,K) gives a (3V) x K matrix whose row 3v + c is coordinate c of vertex v.
+  RowMatrix matrix(const std::string& name, const NpzShapes& shapes, const std::string& expected = "") const;
+  /// A numeric entry of one of the `shapes` with finite values, all elements in C order.
+  std::vector<double> doubles(const std::string& name, const NpzShapes& shapes,
+                              const std::string& expected = "") const;
+  /// The same as doubles() rounded to float; a value beyond float's range is refused
+  /// as non-finite.
+  std::vector<float> floats(const std::string& name, const NpzShapes& shapes, const std::string& expected = "") const;
+  /// An entry of one of the `shapes` holding whole numbers (integer dtypes, or floats
+  /// without a fraction; uint64 values must fit int64), all elements in C order.
+  std::vector<int64_t> integers(const std::string& name, const NpzShapes& shapes,
+                                const std::string& expected = "") const;
+  /// A numeric entry holding exactly one finite value, of any shape: (), (1,), (1, 1).
+  double number(const std::string& name) const;
+  /// A string entry ('<U' or '|S') holding one string, as UTF-8 (NpyArray::toString).
+  std::string text(const std::string& name) const;
+
+ private:
+  /// `e` (entry `name`), after checking it holds numbers.
+  const NpyArray& numeric(const NpyArray& e, const std::string& name) const;
+
+  NpzArchive entries_;
+  std::string path_;
+};
 
 /// numpy's name of an element type: "float64", "int32", "bool"; strings as their
 /// descriptor, "<U6" or "|S6" (`itemsize` gives the width).

@@ -1,433 +1,392 @@
 #include "trj/io/zip_archive.hpp"
 
-#include <zlib.h>
+#include <zip.h>
 
 #include <algorithm>
-#include <ctime>
+#include <cerrno>
 #include <ostream>
 
 #include "trj/core/error.hpp"
-#include "trj/io/little_endian.hpp"
 
 namespace trj {
 namespace {
 
-// Record signatures and limits (APPNOTE.TXT sections 4.3.7-4.3.16).
-constexpr uint32_t kLocalSig = 0x04034b50;
-constexpr uint32_t kCentralSig = 0x02014b50;
-constexpr uint32_t kEndSig = 0x06054b50;
-constexpr uint32_t kEnd64Sig = 0x06064b50;
-constexpr uint32_t kLocator64Sig = 0x07064b50;
-constexpr uint64_t kMax32 = 0xFFFFFFFFu;
-constexpr uint64_t kNone = ~uint64_t(0);
-// CPython's zipfile switches to ZIP64 above 2^31 - 1, which also keeps readers that
-// treat 32-bit sizes as signed working; we do the same.
-constexpr uint64_t kZip64Limit = 0x7FFFFFFFu;
-constexpr uint16_t kVersion20 = 20, kVersion45 = 45;
-constexpr uint16_t kMadeByUnix = 3 << 8;
-// zlib takes 32-bit lengths; feed it at most this much at a time.
-constexpr uint64_t kChunk = uint64_t(1) << 30;
+// Deflate cannot expand data by more than 1032:1 (a 258-byte match per 2 bits).
+constexpr uint64_t kDeflateRatio = 1032;
+// CPython's zipfile (and so numpy) writes "version needed" 2.0 for plain members.
+constexpr uint8_t kVersionNeeded = 20;
 
-// Little-endian fields at byte offset `at` of the archive, and appended to it.
-const unsigned char* at_(std::string_view s, uint64_t at) { return reinterpret_cast<const unsigned char*>(s.data()) + at; }
-uint16_t rd16(std::string_view s, uint64_t at) { return little_endian::loadU16(at_(s, at)); }
-uint32_t rd32(std::string_view s, uint64_t at) { return little_endian::loadU32(at_(s, at)); }
-uint64_t rd64(std::string_view s, uint64_t at) { return little_endian::loadU64(at_(s, at)); }
-void put16(std::string& s, uint64_t v) { little_endian::appendU16(s, v); }
-void put32(std::string& s, uint64_t v) { little_endian::appendU32(s, v); }
-void put64(std::string& s, uint64_t v) { little_endian::appendU64(s, v); }
-
-bool startsWith(std::string_view s, std::string_view prefix) {
-  return s.size() >= prefix.size() && s.compare(0, prefix.size(), prefix) == 0;
+std::string zipMessage(const zip_error_t* e) {
+  zip_error_t copy;
+  zip_error_init(&copy);
+  zip_error_set(&copy, zip_error_code_zip(e), zip_error_code_system(e));
+  std::string s = zip_error_strerror(&copy);
+  zip_error_fini(&copy);
+  return s;
 }
 
-std::string entryWhere(const std::string& where, const std::string& name) {
-  return where + ": entry '" + name + "'";
+bool startsWith(std::string_view s, std::string_view prefix) { return s.substr(0, prefix.size()) == prefix; }
+
+/// Why libzip found no archive in `zip`: libzip says "not a zip archive" alike for
+/// files that are something else, that were cut before their end record and whose end
+/// record is damaged; the first bytes and a look for the end record's signature tell
+/// them apart.
+std::string notAZipArchive(std::string_view zip) {
+  if (startsWith(zip, std::string_view("\x93NUMPY", 6))) return "not a zip archive (it is a single .npy array)";
+  if (!startsWith(zip, "PK")) return "not a zip archive";
+  const std::string_view tail = zip.substr(zip.size() - std::min<size_t>(zip.size(), 22 + 0xFFFF));
+  const size_t end = tail.rfind("PK\x05\x06");
+  if (end == std::string_view::npos || tail.size() - end < 22)
+    return "truncated zip archive (the end-of-central-directory record is missing)";
+  return "corrupt zip archive (its end records are invalid)";
 }
 
-// Replaces the saturated 32-bit fields of a central-directory record with the values
-// of its ZIP64 extra field (id 1), which holds exactly those fields, in this order.
-void applyZip64Extra(std::string_view extra, ZipEntry& e, uint64_t& diskStart,
-                     const std::string& where) {
-  uint64_t x = 0;
-  while (extra.size() - x >= 4) {
-    uint16_t id = rd16(extra, x), len = rd16(extra, x + 2);
-    x += 4;
-    if (len > extra.size() - x)
-      throw InputError(entryWhere(where, e.name), "corrupt extra field (corrupt archive)");
-    if (id == 1) {
-      std::string_view f = extra.substr(x, len);
-      uint64_t at = 0;
-      auto take8 = [&](uint64_t& v) {
-        if (f.size() - at < 8)
-          throw InputError(entryWhere(where, e.name), "ZIP64 extra field is too short (corrupt archive)");
-        v = rd64(f, at);
-        at += 8;
-      };
-      if (e.size == kMax32) take8(e.size);
-      if (e.compressedSize == kMax32) take8(e.compressedSize);
-      if (e.localOffset == kMax32) take8(e.localOffset);
-      if (diskStart == 0xFFFF) {
-        if (f.size() - at < 4)
-          throw InputError(entryWhere(where, e.name), "ZIP64 extra field is too short (corrupt archive)");
-        diskStart = rd32(f, at);
+/// The message for a libzip error met while opening or checking an archive.
+std::string archiveProblem(int code, const std::string& libzip) {
+  switch (code) {
+    case ZIP_ER_MULTIDISK: return "split (multi-disk) zip archives are not supported";
+    case ZIP_ER_INCONS:
+      return "the central directory disagrees with a local header or the end records (corrupt archive)";
+    case ZIP_ER_NOZIP: return "member data runs into the central directory (truncated or corrupt archive)";
+    case ZIP_ER_EXISTS: return "a member name appears twice (corrupt archive)";
+    case ZIP_ER_SEEK: case ZIP_ER_READ: case ZIP_ER_EOF:
+      return "records point outside the file (truncated or corrupt archive: " + libzip + ")";
+    default: return "cannot read the zip archive (" + libzip + ")";
+  }
+}
+
+/// The message for a libzip error met while reading a member's data.
+std::string memberProblem(int code, const std::string& libzip) {
+  switch (code) {
+    case ZIP_ER_CRC: return "CRC mismatch (corrupt archive)";
+    case ZIP_ER_ZLIB: case ZIP_ER_COMPRESSED_DATA: return "corrupt compressed data (" + libzip + ")";
+    case ZIP_ER_EOF: return "data runs past the end of the file (truncated archive)";
+    case ZIP_ER_INCONS: return "data and sizes disagree (corrupt archive)";
+    case ZIP_ER_NOZIP: return "local header is missing (truncated or corrupt archive)";
+    default: return "cannot read the member (" + libzip + ", corrupt archive)";
+  }
+}
+
+[[noreturn]] void throwMemory(const std::string& where) { throw RuntimeFailure(where + ": out of memory in libzip"); }
+
+zip_t* openBuffer(std::string_view zip, int flags, zip_error_t* error) {
+  zip_source_t* src = zip_source_buffer_create(zip.data(), zip.size(), 0, error);
+  if (src == nullptr) return nullptr;
+  zip_t* za = zip_open_from_source(src, flags | ZIP_RDONLY, error);
+  if (za == nullptr) zip_source_free(src);
+  return za;
+}
+
+// ---- writing --------------------------------------------------------------------
+
+/// A libzip source whose data is the concatenation of `parts`. It does not report
+/// its size when ZIP64 is forced: libzip then reserves the ZIP64 extra field in the
+/// local header.
+struct MemberSource {
+  const ZipWriteMember* member = nullptr;
+  bool forceZip64 = false;
+  std::time_t mtime = 0;
+  size_t part = 0, at = 0;
+  zip_error_t error;
+
+  static zip_int64_t callback(void* self, void* data, zip_uint64_t len, zip_source_cmd_t cmd) {
+    return static_cast<MemberSource*>(self)->run(data, len, cmd);
+  }
+
+  zip_int64_t run(void* data, zip_uint64_t len, zip_source_cmd_t cmd) {
+    switch (cmd) {
+      case ZIP_SOURCE_OPEN:
+        part = at = 0;
+        return 0;
+      case ZIP_SOURCE_READ: {
+        auto* out = static_cast<char*>(data);
+        zip_uint64_t n = 0;
+        while (n < len && part < member->parts.size()) {
+          const std::string_view p = member->parts[part];
+          const size_t k = size_t(std::min<uint64_t>(len - n, p.size() - at));
+          std::copy_n(p.data() + at, k, out + n);
+          n += k;
+          at += k;
+          if (at == p.size()) {
+            ++part;
+            at = 0;
+          }
+        }
+        return zip_int64_t(n);
       }
+      case ZIP_SOURCE_CLOSE: return 0;
+      case ZIP_SOURCE_STAT: {
+        auto* st = ZIP_SOURCE_GET_ARGS(zip_stat_t, data, len, &error);
+        if (st == nullptr) return -1;
+        uint64_t size = 0;
+        for (std::string_view p : member->parts) size += p.size();
+        if (!forceZip64) {
+          st->size = size;
+          st->valid |= ZIP_STAT_SIZE;
+        }
+        st->mtime = mtime;
+        st->comp_method = ZIP_CM_STORE;
+        st->encryption_method = ZIP_EM_NONE;
+        st->valid |= ZIP_STAT_MTIME | ZIP_STAT_COMP_METHOD | ZIP_STAT_ENCRYPTION_METHOD;
+        return sizeof(zip_stat_t);
+      }
+      case ZIP_SOURCE_GET_FILE_ATTRIBUTES: {
+        auto* a = ZIP_SOURCE_GET_ARGS(zip_file_attributes_t, data, len, &error);
+        if (a == nullptr) return -1;
+        a->host_system = ZIP_OPSYS_UNIX;
+        a->external_file_attributes = uint32_t(0600) << 16;  // a regular file, rw-------
+        a->version_needed = kVersionNeeded;
+        a->valid |= ZIP_FILE_ATTRIBUTES_HOST_SYSTEM | ZIP_FILE_ATTRIBUTES_EXTERNAL_FILE_ATTRIBUTES |
+                    ZIP_FILE_ATTRIBUTES_VERSION_NEEDED;
+        return sizeof(zip_file_attributes_t);
+      }
+      case ZIP_SOURCE_ERROR: return zip_error_to_data(&error, data, len);
+      case ZIP_SOURCE_FREE: return 0;  // owned by writeZip
+      case ZIP_SOURCE_SUPPORTS:
+        return zip_source_make_command_bitmap(ZIP_SOURCE_OPEN, ZIP_SOURCE_READ, ZIP_SOURCE_CLOSE, ZIP_SOURCE_STAT,
+                                              ZIP_SOURCE_ERROR, ZIP_SOURCE_FREE, ZIP_SOURCE_GET_FILE_ATTRIBUTES, -1);
+      default:
+        zip_error_set(&error, ZIP_ER_OPNOTSUPP, 0);
+        return -1;
     }
-    x += len;
   }
-}
-
-struct InflateStream {
-  z_stream zs{};
-  InflateStream() {
-    if (inflateInit2(&zs, -MAX_WBITS) != Z_OK) throw RuntimeFailure("zlib: cannot start inflate (out of memory?)");
-  }
-  ~InflateStream() { inflateEnd(&zs); }
 };
 
-struct DeflateStream {
-  z_stream zs{};
-  DeflateStream() {
-    // Level 6 (Z_DEFAULT_COMPRESSION), raw deflate, default memory: what zipfile uses.
-    if (deflateInit2(&zs, 6, Z_DEFLATED, -MAX_WBITS, 8, Z_DEFAULT_STRATEGY) != Z_OK)
-      throw RuntimeFailure("zlib: cannot start deflate (out of memory?)");
+/// The archive libzip writes, as a libzip source over `out`: a new, empty archive
+/// (stat says "no such file") that accepts writes, seeks and tells.
+struct StreamSink {
+  std::ostream* out = nullptr;
+  uint64_t pos = 0, end = 0;
+  zip_error_t error;
+
+  static zip_int64_t callback(void* self, void* data, zip_uint64_t len, zip_source_cmd_t cmd) {
+    return static_cast<StreamSink*>(self)->run(data, len, cmd);
   }
-  ~DeflateStream() { deflateEnd(&zs); }
+
+  zip_int64_t failed(int code) {
+    zip_error_set(&error, code, errno);
+    return -1;
+  }
+
+  zip_int64_t run(void* data, zip_uint64_t len, zip_source_cmd_t cmd) {
+    switch (cmd) {
+      case ZIP_SOURCE_STAT:  // the archive does not exist yet
+        zip_error_set(&error, ZIP_ER_READ, ENOENT);
+        return -1;
+      case ZIP_SOURCE_BEGIN_WRITE:
+        pos = end = 0;
+        return 0;
+      case ZIP_SOURCE_WRITE:
+        out->write(static_cast<const char*>(data), std::streamsize(len));
+        if (!*out) return failed(ZIP_ER_WRITE);
+        pos += len;
+        end = std::max(end, pos);
+        return zip_int64_t(len);
+      case ZIP_SOURCE_SEEK_WRITE: {
+        const zip_int64_t to = zip_source_seek_compute_offset(pos, end, data, len, &error);
+        if (to < 0) return -1;
+        out->seekp(std::streamoff(to));
+        if (!*out) return failed(ZIP_ER_SEEK);
+        pos = uint64_t(to);
+        return 0;
+      }
+      case ZIP_SOURCE_TELL_WRITE: return zip_int64_t(pos);
+      case ZIP_SOURCE_COMMIT_WRITE:
+        out->flush();
+        return *out ? 0 : failed(ZIP_ER_WRITE);
+      case ZIP_SOURCE_ROLLBACK_WRITE: return 0;  // writeFileAtomic removes the temporary
+      case ZIP_SOURCE_REMOVE: return 0;
+      case ZIP_SOURCE_ERROR: return zip_error_to_data(&error, data, len);
+      case ZIP_SOURCE_FREE: return 0;  // owned by writeZip
+      case ZIP_SOURCE_SUPPORTS:
+        return zip_source_make_command_bitmap(
+            ZIP_SOURCE_OPEN, ZIP_SOURCE_READ, ZIP_SOURCE_CLOSE, ZIP_SOURCE_STAT, ZIP_SOURCE_ERROR, ZIP_SOURCE_FREE,
+            ZIP_SOURCE_SEEK, ZIP_SOURCE_TELL, ZIP_SOURCE_SUPPORTS, ZIP_SOURCE_BEGIN_WRITE, ZIP_SOURCE_COMMIT_WRITE,
+            ZIP_SOURCE_ROLLBACK_WRITE, ZIP_SOURCE_WRITE, ZIP_SOURCE_SEEK_WRITE, ZIP_SOURCE_TELL_WRITE,
+            ZIP_SOURCE_REMOVE, -1);
+      default:  // reading: never asked of an archive that does not exist yet
+        zip_error_set(&error, ZIP_ER_OPNOTSUPP, 0);
+        return -1;
+    }
+  }
 };
-
-// Inflates `raw` into `out`, which ends up exactly `size` bytes long. The buffer grows
-// with the data actually produced, so a false size claim cannot force a huge allocation.
-void inflateInto(std::string_view raw, uint64_t size, std::string& out, const std::string& where) {
-  InflateStream s;
-  z_stream& zs = s.zs;
-  uint64_t inPos = 0, outPos = 0;
-  out.resize(std::min<uint64_t>(size, 4 * uint64_t(raw.size()) + (uint64_t(1) << 20)));
-  for (;;) {
-    if (zs.avail_in == 0 && inPos < raw.size()) {
-      uint64_t n = std::min<uint64_t>(raw.size() - inPos, kChunk);
-      zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(raw.data() + inPos));
-      zs.avail_in = uInt(n);
-      inPos += n;
-    }
-    if (outPos == out.size() && out.size() < size)
-      out.resize(std::min<uint64_t>(size, 2 * uint64_t(out.size())));
-    zs.next_out = reinterpret_cast<Bytef*>(out.data() + outPos);
-    zs.avail_out = uInt(std::min<uint64_t>(out.size() - outPos, kChunk));
-    const uInt room = zs.avail_out;
-    int ret = inflate(&zs, Z_NO_FLUSH);
-    outPos += room - zs.avail_out;
-    if (ret == Z_STREAM_END) break;
-    if (ret == Z_OK) continue;
-    if (ret == Z_BUF_ERROR) {  // no progress possible
-      if (zs.avail_in == 0 && inPos == raw.size())
-        throw InputError(where, "compressed data is truncated (corrupt archive)");
-      if (outPos == size)
-        throw InputError(where, "inflates to more than the " + std::to_string(size) +
-                                    " bytes the archive says (corrupt archive)");
-      throw InputError(where, "inflate made no progress (corrupt archive)");
-    }
-    if (ret == Z_DATA_ERROR)
-      throw InputError(where, std::string("corrupt compressed data (") +
-                                  (zs.msg ? zs.msg : "invalid deflate stream") + ")");
-    if (ret == Z_MEM_ERROR) throw RuntimeFailure(where + ": out of memory while inflating");
-    throw RuntimeFailure(where + ": zlib inflate failed with code " + std::to_string(ret));
-  }
-  if (outPos != size)
-    throw InputError(where, "inflates to " + std::to_string(outPos) + " bytes, the archive says " +
-                                std::to_string(size) + " (corrupt archive)");
-  out.resize(outPos);
-}
-
-void deflateParts(const std::vector<std::string_view>& parts, uint64_t size, std::string& out) {
-  DeflateStream s;
-  z_stream& zs = s.zs;
-  out.resize(size_t(deflateBound(&zs, uLong(size))) + 64);
-  uint64_t outPos = 0;
-  auto run = [&](int flush) {
-    for (;;) {
-      if (outPos == out.size()) out.resize(2 * out.size());
-      zs.next_out = reinterpret_cast<Bytef*>(out.data() + outPos);
-      zs.avail_out = uInt(std::min<uint64_t>(out.size() - outPos, kChunk));
-      const uInt room = zs.avail_out;
-      int ret = deflate(&zs, flush);
-      outPos += room - zs.avail_out;
-      if (ret == Z_STREAM_ERROR) throw RuntimeFailure("zlib: deflate failed");
-      if (flush == Z_FINISH ? ret == Z_STREAM_END : (zs.avail_in == 0 && zs.avail_out != 0)) return;
-    }
-  };
-  for (std::string_view p : parts) {
-    for (uint64_t at = 0; at < p.size(); at += kChunk) {
-      uint64_t n = std::min<uint64_t>(p.size() - at, kChunk);
-      zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(p.data() + at));
-      zs.avail_in = uInt(n);
-      run(Z_NO_FLUSH);
-    }
-  }
-  zs.avail_in = 0;
-  run(Z_FINISH);
-  out.resize(outPos);
-}
-
-uint16_t nameFlags(const std::string& name) {
-  // Bit 11: the name is UTF-8 (set only when it is not plain ASCII, as zipfile does).
-  for (unsigned char c : name)
-    if (c >= 0x80) return 0x0800;
-  return 0;
-}
 
 }  // namespace
 
-uint32_t zipCrc32(std::string_view data, uint32_t crc) {
-  if (data.empty()) return crc;  // zlib treats a null buffer as "return the initial value"
-  return uint32_t(crc32_z(crc, reinterpret_cast<const Bytef*>(data.data()), data.size()));
+// ---- ZipReader ----------------------------------------------------------------------
+
+struct ZipReader::Archive {
+  zip_t* za = nullptr;
+  ~Archive() {
+    if (za) zip_discard(za);
+  }
+};
+
+ZipReader::ZipReader(std::string_view zip, std::string where)
+    : where_(std::move(where)), zipSize_(zip.size()), archive_(std::make_unique<Archive>()) {
+  if (zip.empty()) throw InputError(where_, "empty file (not a zip archive)");
+  zip_error_t strict, lenient;
+  zip_error_init(&strict);
+  zip_error_init(&lenient);
+  archive_->za = openBuffer(zip, ZIP_CHECKCONS, &strict);
+  // Where the checks fail, open again without them: if that works, only the records'
+  // agreement failed, and the members can still be listed (and the one at fault named).
+  if (archive_->za == nullptr) archive_->za = openBuffer(zip, 0, &lenient);
+  const zip_error_t* failed = archive_->za == nullptr ? &lenient : &strict;
+  const int code = zip_error_code_zip(failed);
+  const std::string libzip = code == ZIP_ER_OK ? "" : zipMessage(failed);
+  zip_error_fini(&strict);
+  zip_error_fini(&lenient);
+  if (code == ZIP_ER_MEMORY) throwMemory(where_);
+  if (archive_->za == nullptr)
+    throw InputError(where_, code == ZIP_ER_NOZIP ? notAZipArchive(zip) : archiveProblem(code, libzip));
+  if (code != ZIP_ER_OK) inconsistency_ = archiveProblem(code, libzip);
+
+  const zip_int64_t n = zip_get_num_entries(archive_->za, 0);
+  members_.reserve(size_t(std::max<zip_int64_t>(n, 0)));
+  for (zip_int64_t i = 0; i < n; ++i) {
+    zip_stat_t st;
+    if (zip_stat_index(archive_->za, zip_uint64_t(i), ZIP_FL_ENC_RAW, &st) != 0)
+      throw InputError(where_, "cannot read central-directory record " + std::to_string(i + 1) + " (" +
+                                   zip_strerror(archive_->za) + ", corrupt archive)");
+    ZipMember m;
+    m.index = zip_uint64_t(i);
+    m.name = st.name ? st.name : "";
+    m.method = st.comp_method;
+    m.encrypted = st.encryption_method != ZIP_EM_NONE;
+    m.compressedSize = st.comp_size;
+    m.size = st.size;
+    members_.push_back(std::move(m));
+  }
 }
 
-std::vector<ZipEntry> listZipEntries(std::string_view zip, const std::string& where) {
-  const uint64_t n = zip.size();
-  if (n == 0) throw InputError(where, "empty file (not a zip archive)");
+ZipReader::~ZipReader() = default;
 
-  // The end-of-central-directory record: the last 22 bytes, or earlier by the length
-  // of an archive comment (at most 65535 bytes).
-  uint64_t eocd = kNone;
-  if (n >= 22) {
-    const uint64_t lowest = n - 22 > 0xFFFF ? n - 22 - 0xFFFF : 0;
-    for (uint64_t p = n - 22 + 1; p-- > lowest;) {
-      if (rd32(zip, p) == kEndSig && p + 22 + rd16(zip, p + 20) <= n) {
-        eocd = p;
-        break;
-      }
-    }
-  }
-  if (eocd == kNone) {
-    if (startsWith(zip, "PK\x03\x04"))
-      throw InputError(where, "truncated zip archive (the end-of-central-directory record is missing)");
-    if (startsWith(zip, "\x93NUMPY")) throw InputError(where, "not a zip archive (it is a single .npy array)");
-    throw InputError(where, "not a zip archive");
-  }
-
-  uint64_t disk = rd16(zip, eocd + 4), cdDisk = rd16(zip, eocd + 6);
-  uint64_t count = rd16(zip, eocd + 10), cdSize = rd32(zip, eocd + 12), cdOffset = rd32(zip, eocd + 16);
-  uint64_t cdLimit = eocd;  // the central directory must end before this
-  if (eocd >= 20 && rd32(zip, eocd - 20) == kLocator64Sig) {
-    const uint64_t loc = eocd - 20;
-    const uint64_t e64 = rd64(zip, loc + 8);
-    if (rd32(zip, loc + 4) != 0 || rd32(zip, loc + 16) > 1)
-      throw InputError(where, "split (multi-disk) zip archives are not supported");
-    if (e64 > loc || loc - e64 < 56 || rd32(zip, e64) != kEnd64Sig)
-      throw InputError(where, "corrupt ZIP64 end-of-central-directory record (truncated or corrupt archive)");
-    disk = rd32(zip, e64 + 16);
-    cdDisk = rd32(zip, e64 + 20);
-    count = rd64(zip, e64 + 32);
-    cdSize = rd64(zip, e64 + 40);
-    cdOffset = rd64(zip, e64 + 48);
-    cdLimit = e64;
-  }
-  if (disk != 0 || cdDisk != 0) throw InputError(where, "split (multi-disk) zip archives are not supported");
-  if (cdOffset > cdLimit || cdSize > cdLimit - cdOffset)
-    throw InputError(where, "the central directory lies outside the file (truncated or corrupt archive)");
-  if (count > cdSize / 46)
-    throw InputError(where, "the central directory is too small for its " + std::to_string(count) +
-                                " entries (corrupt archive)");
-
-  std::vector<ZipEntry> entries;
-  entries.reserve(size_t(count));
-  const std::string_view cd = zip.substr(cdOffset, cdSize);
-  uint64_t q = 0;
-  for (uint64_t i = 0; i < count; ++i) {
-    if (cd.size() - q < 46 || rd32(cd, q) != kCentralSig)
-      throw InputError(where, "corrupt central directory at record " + std::to_string(i + 1) +
-                                  " (corrupt archive)");
-    ZipEntry e;
-    e.flags = rd16(cd, q + 8);
-    e.method = rd16(cd, q + 10);
-    e.crc = rd32(cd, q + 16);
-    e.compressedSize = rd32(cd, q + 20);
-    e.size = rd32(cd, q + 24);
-    const uint64_t nameLen = rd16(cd, q + 28), extraLen = rd16(cd, q + 30), commentLen = rd16(cd, q + 32);
-    uint64_t diskStart = rd16(cd, q + 34);
-    e.localOffset = rd32(cd, q + 42);
-    if (46 + nameLen + extraLen + commentLen > cd.size() - q)
-      throw InputError(where, "corrupt central directory at record " + std::to_string(i + 1) +
-                                  " (corrupt archive)");
-    e.name = std::string(cd.substr(q + 46, nameLen));
-    applyZip64Extra(cd.substr(q + 46 + nameLen, extraLen), e, diskStart, where);
-    if (diskStart != 0) throw InputError(where, "split (multi-disk) zip archives are not supported");
-    q += 46 + nameLen + extraLen + commentLen;
-    entries.push_back(std::move(e));
-  }
-  return entries;
-}
-
-uint64_t checkZipLocalHeader(std::string_view zip, const ZipEntry& e, const std::string& where) {
-  const uint64_t n = zip.size(), lo = e.localOffset;
-  if (lo > n || n - lo < 30 || rd32(zip, lo) != kLocalSig)
-    throw InputError(where, "local header is missing (truncated or corrupt archive)");
-  const uint64_t nameLen = rd16(zip, lo + 26), extraLen = rd16(zip, lo + 28);
-  const uint64_t data = lo + 30 + nameLen + extraLen;
-  if (data > n) throw InputError(where, "local header runs past the end of the file (truncated archive)");
-  if (zip.substr(lo + 30, nameLen) != e.name)
-    throw InputError(where, "local header and central directory disagree on the name (corrupt archive)");
-  if (e.compressedSize > n - data)
-    throw InputError(where, "data runs past the end of the file (truncated archive)");
-  return data;
-}
-
-std::string_view zipEntryData(std::string_view zip, const ZipEntry& e, std::string& scratch,
-                              const std::string& where) {
-  if (e.flags & 1) throw InputError(where, "encrypted zip entries are not supported");
-  if (e.method != 0 && e.method != 8)
-    throw InputError(where, "zip compression method " + std::to_string(e.method) +
+void ZipReader::checkMember(const ZipMember& m, const std::string& where) const {
+  if (m.encrypted) throw InputError(where, "encrypted zip entries are not supported");
+  if (m.method != ZIP_CM_STORE && m.method != ZIP_CM_DEFLATE)
+    throw InputError(where, "zip compression method " + std::to_string(m.method) +
                                 " is not supported (only stored and deflated)");
-  const uint64_t data = checkZipLocalHeader(zip, e, where);
-  const std::string_view raw = zip.substr(data, e.compressedSize);
+  if (m.compressedSize > zipSize_)
+    throw InputError(where, "claims " + std::to_string(m.compressedSize) + " bytes of data in a file of " +
+                                std::to_string(zipSize_) + " (truncated or corrupt archive)");
+  if (m.method == ZIP_CM_STORE && m.compressedSize != m.size)
+    throw InputError(where, "stored entry has " + std::to_string(m.compressedSize) + " bytes but claims " +
+                                std::to_string(m.size) + " (corrupt archive)");
+  if (m.method == ZIP_CM_DEFLATE && m.size > kDeflateRatio * m.compressedSize + 64)
+    throw InputError(where, "claims " + std::to_string(m.size) + " bytes from " + std::to_string(m.compressedSize) +
+                                " compressed bytes, more than deflate can produce (corrupt archive)");
+}
 
-  std::string_view out;
-  if (e.method == 0) {
-    if (e.compressedSize != e.size)
-      throw InputError(where, "stored entry has " + std::to_string(e.compressedSize) +
-                                  " bytes but claims " + std::to_string(e.size) + " (corrupt archive)");
-    out = raw;
-  } else {
-    // Deflate cannot expand data by more than 1032:1 (a 258-byte match per 2 bits).
-    if (e.size > 1032 * e.compressedSize + 64)
-      throw InputError(where, "claims " + std::to_string(e.size) + " bytes from " +
-                                  std::to_string(e.compressedSize) +
-                                  " compressed bytes, more than deflate can produce (corrupt archive)");
-    inflateInto(raw, e.size, scratch, where);
-    out = scratch;
+void ZipReader::checkConsistent() const {
+  if (!inconsistency_.empty()) throw InputError(where_, inconsistency_);
+}
+
+std::string ZipReader::read(const ZipMember& m, const std::string& where) const {
+  checkConsistent();
+  checkMember(m, where);
+  zip_file_t* f = zip_fopen_index(archive_->za, m.index, 0);
+  if (f == nullptr) {
+    const zip_error_t* e = zip_get_error(archive_->za);
+    if (zip_error_code_zip(e) == ZIP_ER_MEMORY) throwMemory(where);
+    throw InputError(where, memberProblem(zip_error_code_zip(e), zipMessage(e)));
   }
-  if (zipCrc32(out) != e.crc) throw InputError(where, "CRC mismatch (corrupt archive)");
+  std::unique_ptr<zip_file_t, int (*)(zip_file_t*)> file(f, zip_fclose);
+  auto fail = [&]() {
+    const zip_error_t* e = zip_file_get_error(f);
+    if (zip_error_code_zip(e) == ZIP_ER_MEMORY) throwMemory(where);
+    throw InputError(where, memberProblem(zip_error_code_zip(e), zipMessage(e)));
+  };
+
+  // The buffer grows with the data actually produced (stored sizes are already
+  // bounded by the file), so a false size claim cannot force a huge allocation.
+  std::string out;
+  out.resize(size_t(m.method == ZIP_CM_STORE ? m.size : std::min<uint64_t>(m.size, 4 * m.compressedSize + (1u << 20))));
+  uint64_t have = 0;
+  for (;;) {
+    if (have == out.size() && out.size() < m.size) out.resize(size_t(std::min<uint64_t>(m.size, 2 * out.size())));
+    if (have == out.size()) {
+      // All the claimed bytes are in: one more read reaches the end (where libzip
+      // checks the CRC-32) or finds data the archive does not account for.
+      char extra;
+      const zip_int64_t n = zip_fread(f, &extra, 1);
+      if (n < 0) fail();
+      if (n > 0)
+        throw InputError(where, "holds more than the " + std::to_string(m.size) +
+                                    " bytes the archive says (corrupt archive)");
+      break;
+    }
+    const zip_int64_t n = zip_fread(f, out.data() + have, out.size() - have);
+    if (n < 0) fail();
+    if (n == 0) break;
+    have += uint64_t(n);
+  }
+  if (have != m.size)
+    throw InputError(where, "holds " + std::to_string(have) + " bytes, the archive says " + std::to_string(m.size) +
+                                " (corrupt archive)");
   return out;
 }
 
-ZipWriter::ZipWriter(std::ostream& out, bool forceZip64) : out_(out), forceZip64_(forceZip64) {
-  std::time_t now = std::time(nullptr);
-  std::tm t{};
-  localtime_r(&now, &t);
-  const int year = std::clamp(t.tm_year + 1900, 1980, 2107);
-  dosTime_ = uint16_t((t.tm_hour << 11) | (t.tm_min << 5) | (t.tm_sec / 2));
-  dosDate_ = uint16_t(((year - 1980) << 9) | ((t.tm_mon + 1) << 5) | t.tm_mday);
-}
+// ---- writing ------------------------------------------------------------------------
 
-void ZipWriter::write(const std::string& bytes) { write(std::string_view(bytes)); }
-
-void ZipWriter::write(std::string_view bytes) {
-  // Stream failures are reported by the caller (writeFileAtomic checks the stream).
-  out_.write(bytes.data(), std::streamsize(bytes.size()));
-  offset_ += bytes.size();
-}
-
-void ZipWriter::add(const std::string& name, const std::vector<std::string_view>& parts, bool deflate) {
-  TRJ_ASSERT(!finished_, "ZipWriter::add after finish");
-  TRJ_ASSERT(!name.empty() && name.size() <= 0xFFFF, "zip member name must have 1 to 65535 bytes");
-  uint64_t size = 0;
-  uint32_t crc = 0;
-  for (std::string_view p : parts) {
-    size += p.size();
-    crc = zipCrc32(p, crc);
+void writeZip(std::ostream& out, const std::vector<ZipWriteMember>& members, bool deflate, bool forceZip64,
+              std::time_t mtime) {
+  if (members.empty()) {  // the end-of-central-directory record of an empty archive
+    out.write("PK\x05\x06", 4);
+    const char zeros[18] = {};
+    out.write(zeros, sizeof zeros);
+    return;
   }
-  std::string packed;
-  if (deflate) deflateParts(parts, size, packed);
-  const uint64_t compressedSize = deflate ? packed.size() : size;
-  const bool zip64 = forceZip64_ || size > kZip64Limit || compressedSize > kZip64Limit;
-
-  Record r{name, uint16_t(deflate ? 8 : 0), crc, compressedSize, size, offset_};
-  std::string h;
-  put32(h, kLocalSig);
-  put16(h, zip64 ? kVersion45 : kVersion20);
-  put16(h, nameFlags(name));
-  put16(h, r.method);
-  put16(h, dosTime_);
-  put16(h, dosDate_);
-  put32(h, crc);
-  put32(h, zip64 ? kMax32 : compressedSize);
-  put32(h, zip64 ? kMax32 : size);
-  put16(h, name.size());
-  put16(h, zip64 ? 20 : 0);
-  h += name;
-  if (zip64) {  // a local ZIP64 field holds both sizes (APPNOTE 4.5.3)
-    put16(h, 1);
-    put16(h, 16);
-    put64(h, size);
-    put64(h, compressedSize);
+  std::vector<MemberSource> sources(members.size());
+  StreamSink sink;
+  sink.out = &out;
+  zip_error_init(&sink.error);
+  for (size_t i = 0; i < members.size(); ++i) {
+    TRJ_ASSERT(!members[i].name.empty() && members[i].name.size() <= 0xFFFF,
+               "zip member name must have 1 to 65535 bytes");
+    sources[i].member = &members[i];
+    sources[i].forceZip64 = forceZip64;
+    sources[i].mtime = mtime;
+    zip_error_init(&sources[i].error);
   }
-  write(h);
-  if (deflate) {
-    write(packed);
-  } else {
-    for (std::string_view p : parts) write(p);
-  }
-  records_.push_back(std::move(r));
-}
-
-void ZipWriter::finish() {
-  TRJ_ASSERT(!finished_, "ZipWriter::finish called twice");
-  finished_ = true;
-  const uint64_t cdOffset = offset_;
-  for (const Record& r : records_) {
-    const bool bigSizes = forceZip64_ || r.size > kZip64Limit || r.compressedSize > kZip64Limit;
-    const bool bigOffset = forceZip64_ || r.localOffset > kZip64Limit;
-    std::string extra;
-    if (bigSizes || bigOffset) {
-      put16(extra, 1);
-      put16(extra, 8 * ((bigSizes ? 2 : 0) + (bigOffset ? 1 : 0)));
-      if (bigSizes) {
-        put64(extra, r.size);
-        put64(extra, r.compressedSize);
-      }
-      if (bigOffset) put64(extra, r.localOffset);
+  struct Cleanup {
+    std::vector<MemberSource>& s;
+    zip_error_t& e;
+    ~Cleanup() {
+      for (MemberSource& m : s) zip_error_fini(&m.error);
+      zip_error_fini(&e);
     }
-    const uint16_t version = extra.empty() ? kVersion20 : kVersion45;
-    std::string h;
-    put32(h, kCentralSig);
-    put16(h, kMadeByUnix | version);
-    put16(h, version);
-    put16(h, nameFlags(r.name));
-    put16(h, r.method);
-    put16(h, dosTime_);
-    put16(h, dosDate_);
-    put32(h, r.crc);
-    put32(h, bigSizes ? kMax32 : r.compressedSize);
-    put32(h, bigSizes ? kMax32 : r.size);
-    put16(h, r.name.size());
-    put16(h, extra.size());
-    put16(h, 0);                 // comment length
-    put16(h, 0);                 // disk number start
-    put16(h, 0);                 // internal attributes
-    put32(h, uint64_t(0600) << 16);  // external attributes: a regular file, rw-------
-    put32(h, bigOffset ? kMax32 : r.localOffset);
-    h += r.name;
-    h += extra;
-    write(h);
+  } cleanup{sources, sink.error};
+
+  zip_error_t error;
+  zip_error_init(&error);
+  zip_source_t* dst = zip_source_function_create(&StreamSink::callback, &sink, &error);
+  zip_t* za = dst ? zip_open_from_source(dst, ZIP_CREATE | ZIP_TRUNCATE, &error) : nullptr;
+  if (za == nullptr) {
+    const std::string message = zipMessage(&error);
+    zip_error_fini(&error);
+    if (dst) zip_source_free(dst);
+    throw RuntimeFailure("libzip: cannot start an archive: " + message);
   }
-  const uint64_t cdSize = offset_ - cdOffset, count = records_.size();
-  std::string h;
-  if (forceZip64_ || count >= 0xFFFF || cdSize > kZip64Limit || cdOffset > kZip64Limit) {
-    const uint64_t e64 = offset_;
-    put32(h, kEnd64Sig);
-    put64(h, 44);  // size of the rest of this record
-    put16(h, kMadeByUnix | kVersion45);
-    put16(h, kVersion45);
-    put32(h, 0);  // this disk
-    put32(h, 0);  // disk with the central directory
-    put64(h, count);
-    put64(h, count);
-    put64(h, cdSize);
-    put64(h, cdOffset);
-    put32(h, kLocator64Sig);
-    put32(h, 0);  // disk with the ZIP64 end record
-    put64(h, e64);
-    put32(h, 1);  // total number of disks
+  zip_error_fini(&error);
+  std::unique_ptr<zip_t, void (*)(zip_t*)> archive(za, zip_discard);
+  auto fail = [&](const std::string& what) {
+    throw RuntimeFailure("libzip: " + what + ": " + zip_strerror(za));
+  };
+  for (size_t i = 0; i < members.size(); ++i) {
+    zip_source_t* src = zip_source_function_create(&MemberSource::callback, &sources[i], nullptr);
+    if (src == nullptr) throw RuntimeFailure("libzip: out of memory");
+    const zip_int64_t index = zip_file_add(za, members[i].name.c_str(), src, ZIP_FL_ENC_UTF_8);
+    if (index < 0) {
+      zip_source_free(src);
+      fail("cannot add '" + members[i].name + "'");
+    }
+    // Level 6 is zlib's default, what numpy's zipfile uses.
+    if (zip_set_file_compression(za, zip_uint64_t(index), deflate ? ZIP_CM_DEFLATE : ZIP_CM_STORE, deflate ? 6 : 0) != 0)
+      fail("cannot set the compression of '" + members[i].name + "'");
   }
-  put32(h, kEndSig);
-  put16(h, 0);
-  put16(h, 0);
-  put16(h, std::min<uint64_t>(count, 0xFFFF));
-  put16(h, std::min<uint64_t>(count, 0xFFFF));
-  put32(h, std::min<uint64_t>(cdSize, kMax32));
-  put32(h, std::min<uint64_t>(cdOffset, kMax32));
-  put16(h, 0);  // comment length
-  write(h);
+  if (zip_close(za) != 0) fail("cannot write the archive");
+  archive.release();  // zip_close freed it
 }
 
 }  // namespace trj
