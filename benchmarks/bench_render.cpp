@@ -8,7 +8,9 @@
 #include <filesystem>
 #include <thread>
 
-#include "trj/io/image.hpp"
+#include "trj/io/gif.hpp"
+#include "trj/io/palette.hpp"
+#include "trj/io/png.hpp"
 #include "trj/render/animation.hpp"
 #include "trj/render/preview.hpp"
 

@@ -1,40 +1,21 @@
-// Images and their files: PNG round trips, resizing, palettes, the GIF encoder
-// (decoded back by an LZW decoder written here and by stb_image) and the MP4 pipe.
+// GIF files and their LZW compression, decoded back by an LZW decoder and a GIF
+// reader written here from the GIF89a specification, and by stb_image.
 #include <gtest/gtest.h>
 #include <stb/stb_image.h>
-#include <sys/stat.h>
 
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <random>
-#include <set>
 
-#include "support/environment.hpp"
-#include "support/meshes.hpp"
-#include "trj/core/atomic_file.hpp"
+#include "support/images.hpp"
 #include "trj/core/error.hpp"
-#include "trj/io/image.hpp"
+#include "trj/io/gif.hpp"
+#include "trj/io/lzw.hpp"
 
 using namespace trj;
 using namespace trj::test;
 
 namespace {
-
-Image noiseImage(int w, int h, unsigned seed) {
-  std::mt19937 rng(seed);
-  Image img(w, h);
-  for (auto& b : img.rgb) b = uint8_t(rng() & 255);
-  return img;
-}
-
-// A picture with few colours and large flat areas, like a rendered frame.
-Image stripes(int w, int h, int phase, const std::vector<Rgb>& colours) {
-  Image img(w, h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) img.set(x, y, colours[size_t(((x + phase) / 7 + y / 5) % colours.size())]);
-  return img;
-}
 
 // ---- an independent GIF reader, written from the GIF89a specification ----------
 
@@ -157,97 +138,6 @@ GifFile parseGif(const std::string& s) {
 
 }  // namespace
 
-TEST(Image, PngRoundTripInMemoryAndOnDisk) {
-  Image img = noiseImage(37, 23, 1);
-  Image back = decodeImage(encodePng(img), "memory");
-  EXPECT_EQ(back.width, 37);
-  EXPECT_EQ(back.height, 23);
-  EXPECT_EQ(back.rgb, img.rgb);
-
-  auto dir = tempDir("image-png");
-  std::string path = (dir / "sub" / "a.png").string();
-  writePng(path, img);
-  std::string bytes = readFile(path);
-  EXPECT_EQ(bytes.substr(1, 3), "PNG");
-  EXPECT_EQ(readImage(path).rgb, img.rgb);
-}
-
-TEST(Image, UnreadableImagesAreInputErrors) {
-  EXPECT_THROW(decodeImage("definitely not an image", "x.png"), InputError);
-  EXPECT_THROW(decodeImage("", "x.png"), InputError);
-  try {
-    readImage("/nonexistent/dir/x.png");
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/x.png"), std::string::npos);
-  }
-  EXPECT_THROW(encodePng(Image()), InputError);
-}
-
-TEST(Image, BlitAndFillRectClip) {
-  Image dst(10, 10, {1, 2, 3});
-  Image src(4, 4, {9, 9, 9});
-  blit(dst, src, 8, -2);  // only a 2 x 2 corner lands inside
-  int n = 0;
-  for (int y = 0; y < 10; ++y)
-    for (int x = 0; x < 10; ++x) n += dst.at(x, y) == Rgb{9, 9, 9};
-  EXPECT_EQ(n, 4);
-  EXPECT_EQ(dst.at(9, 1), (Rgb{9, 9, 9}));
-  fillRect(dst, -5, -5, 7, 7, {0, 0, 0});
-  EXPECT_EQ(dst.at(1, 1), (Rgb{0, 0, 0}));
-  EXPECT_EQ(dst.at(2, 2), (Rgb{1, 2, 3}));
-}
-
-TEST(Image, ResizeAveragesFootprints) {
-  Image checker(8, 8);
-  for (int y = 0; y < 8; ++y)
-    for (int x = 0; x < 8; ++x) checker.set(x, y, (x + y) % 2 ? Rgb{200, 100, 0} : Rgb{0, 100, 200});
-  Image half = resizeImage(checker, 4, 4);
-  for (int y = 0; y < 4; ++y)
-    for (int x = 0; x < 4; ++x) EXPECT_EQ(half.at(x, y), (Rgb{100, 100, 100}));
-  Image flat(13, 7, {5, 6, 7});
-  Image up = resizeImage(flat, 31, 3);
-  for (int y = 0; y < 3; ++y)
-    for (int x = 0; x < 31; ++x) EXPECT_EQ(up.at(x, y), (Rgb{5, 6, 7}));
-  EXPECT_THROW(resizeImage(Image(), 3, 3), InputError);
-}
-
-TEST(Palette, MedianCutKeepsFewColoursExactly) {
-  // Colours in distinct 5-bit cells survive exactly and map to themselves.
-  std::vector<Rgb> colours = {{0, 0, 0},     {255, 255, 255}, {200, 16, 16}, {16, 200, 16},
-                              {16, 16, 200}, {120, 120, 120}, {240, 180, 8}};
-  Image img = stripes(64, 48, 0, colours);
-  Palette pal = Palette::medianCut({&img}, 256);
-  EXPECT_EQ(pal.size(), int(colours.size()));
-  for (const Rgb& c : colours) EXPECT_EQ(pal.colours()[pal.nearest(c)], c);
-}
-
-TEST(Palette, MedianCutRespectsTheLimitAndStaysClose) {
-  Image img = noiseImage(128, 128, 7);
-  for (int k : {2, 16, 256}) {
-    Palette pal = Palette::medianCut({&img}, k);
-    EXPECT_LE(pal.size(), k);
-    EXPECT_GE(pal.size(), 2);
-  }
-  // A smooth gradient quantized to 256 colours stays within a few levels.
-  Image grad(256, 64);
-  for (int y = 0; y < 64; ++y)
-    for (int x = 0; x < 256; ++x) grad.set(x, y, {uint8_t(x), uint8_t(255 - x), uint8_t(y * 4)});
-  Palette pal = Palette::medianCut({&grad}, 256);
-  std::vector<uint8_t> idx;
-  pal.quantize(grad, idx);
-  int worst = 0;
-  for (int i = 0; i < 256 * 64; ++i) {
-    Rgb q = pal.colours()[idx[size_t(i)]];
-    worst = std::max({worst, std::abs(q.r - grad.rgb[size_t(3 * i)]),
-                      std::abs(q.g - grad.rgb[size_t(3 * i + 1)]), std::abs(q.b - grad.rgb[size_t(3 * i + 2)])});
-  }
-  EXPECT_LE(worst, 24);
-  EXPECT_EQ(Palette::fixedCube().size(), 256);
-  EXPECT_THROW(Palette::medianCut({&img}, 1), InputError);
-  EXPECT_THROW(Palette(std::vector<Rgb>{}), InputError);
-}
-
 TEST(Gif, LzwRoundTripsThroughAnIndependentDecoder) {
   std::mt19937 rng(3);
   for (int minCode = 2; minCode <= 8; ++minCode) {
@@ -320,49 +210,4 @@ TEST(Gif, LargeNoisyFrameUsesTableResets) {
   Palette::fixedCube().quantize(img, want);
   EXPECT_EQ(g.frames[0], want);
   EXPECT_EQ(g.delays[0], 10);
-}
-
-namespace {
-// A stand-in ffmpeg: a script that swallows stdin and writes its last argument.
-std::string fakeFfmpeg(const std::filesystem::path& dir, int exitCode) {
-  std::filesystem::create_directories(dir);
-  std::string path = (dir / "ffmpeg").string();
-  std::ofstream(path) << "#!/bin/sh\n/bin/cat > /dev/null\nfor last; do :; done\n"
-                      << "printf fake > \"$last\"\nexit " << exitCode << "\n";
-  ::chmod(path.c_str(), 0755);
-  return path;
-}
-
-}  // namespace
-
-TEST(Mp4, WithoutFfmpegItIsARuntimeFailure) {
-  auto dir = tempDir("mp4-none");
-  PathGuard guard(dir.string());  // a folder without ffmpeg
-  EXPECT_FALSE(ffmpegAvailable());
-  EXPECT_THROW(Mp4Writer((dir / "a.mp4").string(), 16, 16, 30), RuntimeFailure);
-  EXPECT_FALSE(std::filesystem::exists(dir / "a.mp4"));
-}
-
-TEST(Mp4, PipesFramesAndRenamesOnlyOnSuccess) {
-  auto dir = tempDir("mp4-fake");
-  fakeFfmpeg(dir / "ok", 0);
-  fakeFfmpeg(dir / "bad", 1);
-  {
-    PathGuard guard((dir / "ok").string());
-    ASSERT_TRUE(ffmpegAvailable());
-    Mp4Writer w((dir / "out.mp4").string(), 20, 10, 24);
-    for (int k = 0; k < 3; ++k) w.addFrame(Image(20, 10, {uint8_t(k), 0, 0}));
-    EXPECT_THROW(w.addFrame(Image(10, 10)), InputError);
-    w.finish();
-    EXPECT_EQ(readFile((dir / "out.mp4").string()), "fake");
-  }
-  {
-    PathGuard guard((dir / "bad").string());
-    Mp4Writer w((dir / "bad.mp4").string(), 20, 10, 24);
-    w.addFrame(Image(20, 10));
-    EXPECT_THROW(w.finish(), RuntimeFailure);
-    EXPECT_FALSE(std::filesystem::exists(dir / "bad.mp4"));
-  }
-  for (auto& e : std::filesystem::directory_iterator(dir))
-    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
 }
