@@ -7,8 +7,8 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config
   libtorch-dev libopenblas0-openmp
   libeigen3-dev libcli11-dev nlohmann-json3-dev libtinyobjloader-dev libspdlog-dev
-  libspectra-dev libzip-dev zlib1g-dev libstb-dev
-  libgtest-dev libbenchmark-dev
+  libspectra-dev libzip-dev libstb-dev
+  libgtest-dev libbenchmark-dev libtinygltf-dev
 )
 
 missing=()
@@ -26,7 +26,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # Debian's libtorch links the reference BLAS; OpenBLAS takes over libblas.so.3
-# through the alternatives system (about 14x faster matmuls, DESIGN.md section 8).
+# through the alternatives system (about 14x faster matmuls, docs/method.md section 8).
 blas=$(update-alternatives --query libblas.so.3-x86_64-linux-gnu 2>/dev/null | awk '/^Value:/ {print $2}')
 case "$blas" in
   *openblas*) ;;

@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <random>
@@ -78,6 +79,18 @@ inline std::filesystem::path tempDir(const std::string& name) {
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p;
+}
+
+/// Frame k of a test animation of `rest`: a turn about Y, a drift along X and a
+/// non-rigid squash, so that every vertex moves differently.
+inline Vertices turnDriftSquash(const Vertices& rest, int k) {
+  const double a = 0.15 * k, s = 1.0 + 0.1 * std::sin(0.7 * k);
+  Vertices X(rest.rows(), 3);
+  for (Eigen::Index i = 0; i < rest.rows(); ++i) {
+    const double x = rest(i, 0), y = rest(i, 1) * s, z = rest(i, 2);
+    X.row(i) << std::cos(a) * x + std::sin(a) * z + 0.02 * k, y + 0.05 * x * x, -std::sin(a) * x + std::cos(a) * z;
+  }
+  return X;
 }
 
 }  // namespace trj::test

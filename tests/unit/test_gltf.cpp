@@ -1,18 +1,19 @@
-// glTF export of animated meshes: the animation a viewer would play reproduces every
+// glTF export of animated meshes, read back by a third-party loader (tinygltf,
+// through support/gltf.hpp): the animation a viewer would play reproduces every
 // frame (and blends neighbours between keys), the container follows the glTF 2.0 /
-// GLB rules (checked here by an independent parse), bad input throws and leaves no
-// file, the writer streams frames to disk, and the validator rejects broken files.
+// GLB rules (also checked here by a raw parse of the JSON and BIN chunks), bad input
+// throws and leaves no file, and the writer streams frames to disk. The speed of a
+// long export is measured by benchmarks/bench_gltf.cpp.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "support/gltf.hpp"
 #include "support/meshes.hpp"
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
@@ -26,20 +27,9 @@ using json = nlohmann::json;
 
 namespace {
 
-// Frame k of a test motion: a turn about Y, a drift along X and a non-rigid squash.
-Vertices frameOf(const Vertices& rest, int k) {
-  const double a = 0.15 * k, s = 1.0 + 0.1 * std::sin(0.7 * k);
-  Vertices X(rest.rows(), 3);
-  for (Eigen::Index i = 0; i < rest.rows(); ++i) {
-    const double x = rest(i, 0), y = rest(i, 1) * s, z = rest(i, 2);
-    X.row(i) << std::cos(a) * x + std::sin(a) * z + 0.02 * k, y + 0.05 * x * x,
-        -std::sin(a) * x + std::cos(a) * z;
-  }
-  return X;
-}
 std::vector<Vertices> motionOf(const Mesh& m, int frames) {
   std::vector<Vertices> out;
-  for (int k = 0; k < frames; ++k) out.push_back(frameOf(m.V, k));
+  for (int k = 0; k < frames; ++k) out.push_back(turnDriftSquash(m.V, k));
   return out;
 }
 
@@ -114,13 +104,12 @@ void writeBytes(const fs::path& p, const std::string& bytes) {
   std::ofstream(p, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
 }
 
-std::string inputErrorOf(const std::string& path) {
+// The independent check's complaint about `path`, "" if it accepts the file.
+std::string refusalOf(const std::string& path) {
   try {
-    inspectGlb(path);
-  } catch (const InputError& e) {
-    std::string m = e.what();
-    EXPECT_EQ(m.rfind(path + ": ", 0), 0u) << m;
-    return m;
+    GlbAnimation check(path);
+  } catch (const std::runtime_error& e) {
+    return e.what();
   }
   return "";
 }
@@ -292,7 +281,7 @@ TEST(Gltf, TheContainerFollowsTheGlbAndGltfRules) {
   EXPECT_EQ(weightChannels, 4);
   EXPECT_EQ(scaleChannels, 4);
   EXPECT_EQ(keys, T + 3);
-  // The validator agrees, and the animation switches chunks on the shared frames.
+  // tinygltf agrees, and the animation switches chunks on the shared frames.
   GlbAnimation a(path);
   for (int k = 0; k < T; ++k)
     EXPECT_LT(relError(a.frameAt(a.summary().keyTimes[size_t(k)]).V, frames[size_t(k)]), 1e-6);
@@ -351,10 +340,10 @@ TEST(Gltf, BadFramesThrowInputErrorAndLeaveNoFile) {
   GltfAnimationWriter w(path, mesh, 2, 30);
   w.addFrame(mesh.V);
   EXPECT_THROW(w.addFrame(nanFrame), InputError);
-  w.addFrame(frameOf(mesh.V, 1));
+  w.addFrame(turnDriftSquash(mesh.V, 1));
   w.finish();
   EXPECT_EQ(filesIn(dir), std::vector<std::string>{"out.glb"});
-  EXPECT_EQ(inspectGlb(path).keyTimes.size(), 2u);
+  EXPECT_EQ(GlbAnimation(path).summary().keyTimes.size(), 2u);
 }
 
 TEST(Gltf, BadRestMeshesAndSettingsThrowInputError) {
@@ -389,7 +378,7 @@ TEST(Gltf, FrameCountMustMatchTheAnnouncedCount) {
 
   {  // fewer frames than announced: an error, and the old file stays
     GltfAnimationWriter w(path, mesh, 5, 30);
-    for (int k = 0; k < 3; ++k) w.addFrame(frameOf(mesh.V, k));
+    for (int k = 0; k < 3; ++k) w.addFrame(turnDriftSquash(mesh.V, k));
     EXPECT_THROW(w.finish(), RuntimeFailure);
     EXPECT_THROW(w.finish(), RuntimeFailure);
     EXPECT_THROW(w.addFrame(mesh.V), RuntimeFailure);
@@ -411,10 +400,10 @@ TEST(Gltf, FrameCountMustMatchTheAnnouncedCount) {
 
   // expectedFrames 0: any count; the file replaces the old one.
   GltfAnimationWriter w(path, mesh, 0, 30);
-  for (int k = 0; k < 7; ++k) w.addFrame(frameOf(mesh.V, k));
+  for (int k = 0; k < 7; ++k) w.addFrame(turnDriftSquash(mesh.V, k));
   w.finish();
   EXPECT_THROW(w.finish(), RuntimeFailure);
-  EXPECT_EQ(inspectGlb(path).keyTimes.size(), 7u);
+  EXPECT_EQ(GlbAnimation(path).summary().keyTimes.size(), 7u);
   EXPECT_EQ(filesIn(dir), std::vector<std::string>{"out.glb"});
 }
 
@@ -428,7 +417,6 @@ TEST(Gltf, AnOutputThatCannotBeCreatedIsARuntimeFailure) {
   EXPECT_THROW(writeGltfAnimation((dir / "file" / "out.glb").string(), mesh, {mesh.V}, 30),
                RuntimeFailure);
   EXPECT_EQ(filesIn(dir), std::vector<std::string>{"file"});
-  EXPECT_THROW(inspectGlb((dir / "missing.glb").string()), InputError);
 }
 
 TEST(Gltf, FramesStreamToATemporaryThatTheDestructorRemoves) {
@@ -436,7 +424,7 @@ TEST(Gltf, FramesStreamToATemporaryThatTheDestructorRemoves) {
   const Mesh mesh = icosphere(4);  // 2562 vertices, 30 KiB a frame
   const std::string path = (dir / "sub" / "out.glb").string();
   GltfAnimationWriter w(path, mesh, 0, 30);
-  for (int k = 0; k < 6; ++k) w.addFrame(frameOf(mesh.V, k));
+  for (int k = 0; k < 6; ++k) w.addFrame(turnDriftSquash(mesh.V, k));
   const auto names = filesIn(dir / "sub");
   ASSERT_EQ(names.size(), 1u);
   EXPECT_EQ(names[0].rfind("out.glb.frames-", 0), 0u) << names[0];
@@ -483,7 +471,7 @@ TEST(Gltf, OneFrameIsAStaticMeshAndLargeChunksGiveOneMesh) {
   auto dir = tempDir("gltf-shapes");
   const Mesh mesh = icosphere(1);
   const std::string one = (dir / "one.glb").string(), single = (dir / "single.glb").string();
-  const Vertices f0 = frameOf(mesh.V, 3);
+  const Vertices f0 = turnDriftSquash(mesh.V, 3);
   writeGltfAnimation(one, mesh, {f0}, 30);
   const RawGlb r = parseRaw(readFile(one));
   EXPECT_FALSE(r.j.contains("animations"));
@@ -503,7 +491,9 @@ TEST(Gltf, OneFrameIsAStaticMeshAndLargeChunksGiveOneMesh) {
     EXPECT_LT(relError(b.frameAt(b.summary().keyTimes[size_t(k)]).V, frames[size_t(k)]), 1e-6);
 }
 
-TEST(Gltf, TheValidatorRejectsBrokenFiles) {
+// The check the tests above rely on is not vacuous: tinygltf and support/gltf.hpp
+// refuse files with the defects a writer bug would cause.
+TEST(Gltf, TheIndependentCheckRejectsBrokenFiles) {
   auto dir = tempDir("gltf-broken");
   const Mesh mesh = icosphere(1);
   const std::string good = (dir / "good.glb").string();
@@ -512,12 +502,11 @@ TEST(Gltf, TheValidatorRejectsBrokenFiles) {
   writeGltfAnimation(good, mesh, motionOf(mesh, 5), 30, opt);
   const std::string bytes = readFile(good);
   const RawGlb r = parseRaw(bytes);
-  ASSERT_NO_THROW(inspectGlb(good));
-  ASSERT_EQ(inputErrorOf((dir / "good.glb").string()), "");
+  ASSERT_EQ(refusalOf(good), "");
   const std::string bad = (dir / "bad.glb").string();
   auto expectRejected = [&](const std::string& content, const std::string& fragment) {
     writeBytes(bad, content);
-    const std::string m = inputErrorOf(bad);
+    const std::string m = refusalOf(bad);
     EXPECT_NE(m.find(fragment), std::string::npos)
         << "got: '" << m << "', expected '" << fragment << "'";
   };
@@ -539,7 +528,7 @@ TEST(Gltf, TheValidatorRejectsBrokenFiles) {
   j = r.j;
   const size_t pos = j["meshes"][0]["primitives"][0]["attributes"]["POSITION"];
   j["accessors"][pos]["min"][0] = j["accessors"][pos]["min"][0].get<double>() - 0.5;
-  expectRejected(buildGlb(j, r.bin), "min[0]");
+  expectRejected(buildGlb(j, r.bin), "min/max[0] differ from the data");
   // A morph target's POSITION without bounds.
   j = r.j;
   const size_t target = j["meshes"][0]["primitives"][0]["targets"][1]["POSITION"];
@@ -550,15 +539,15 @@ TEST(Gltf, TheValidatorRejectsBrokenFiles) {
   j["accessors"][target]["count"] = mesh.numVertices() - 1;
   j["accessors"][target].erase("min");
   j["accessors"][target].erase("max");
-  expectRejected(buildGlb(j, r.bin), "vertices, the base has");
+  expectRejected(buildGlb(j, r.bin), "has another vertex count than the base");
   // A dropped target: weights, names and the sampler's output no longer match.
   j = r.j;
   j["meshes"][0]["primitives"][0]["targets"].erase(2);
-  expectRejected(buildGlb(j, r.bin), ".weights");
+  expectRejected(buildGlb(j, r.bin), "mesh.weights");
   j["meshes"][0]["weights"].erase(2);
   expectRejected(buildGlb(j, r.bin), "targetNames");
   j["meshes"][0]["extras"]["targetNames"].erase(2);
-  expectRejected(buildGlb(j, r.bin), "expected 6 (3 keys x 2)");
+  expectRejected(buildGlb(j, r.bin), "has 9 outputs for 3 keys");
   // Key times that go backwards: swap frames 3 and 4 (the second chunk is 2, 3, 4;
   // its min and max stay right).
   {
@@ -574,13 +563,13 @@ TEST(Gltf, TheValidatorRejectsBrokenFiles) {
   j = r.j;
   j["accessors"][target]["byteOffset"] =
       j["accessors"][target]["byteOffset"].get<uint64_t>() + (uint64_t(1) << 30);
-  expectRejected(buildGlb(j, r.bin), "do not fit");
+  expectRejected(buildGlb(j, r.bin), "does not fit its bufferView");
   j = r.j;
   j["bufferViews"][0]["byteLength"] = r.bin.size() + 4;
-  expectRejected(buildGlb(j, r.bin), "bufferViews[0]");
+  expectRejected(buildGlb(j, r.bin), "bufferView 0 does not fit its buffer");
   j = r.j;
   j["buffers"][0]["byteLength"] = r.bin.size() - 8;
-  expectRejected(buildGlb(j, r.bin), "more than 3 bytes short");
+  expectRejected(buildGlb(j, r.bin), "does not fit its buffer");
 
   // Data errors in the BIN chunk: an index out of range, a NaN displacement.
   auto atOf = [&](const json& jj, size_t accessor) {
@@ -599,37 +588,31 @@ TEST(Gltf, TheValidatorRejectsBrokenFiles) {
   expectRejected(buildGlb(r.j, b), "not finite");
 }
 
-TEST(Gltf, LargeMotionStreamsQuickly) {
+// A long motion: every frame costs its positions plus less than 1 KiB of JSON and
+// weights, and sampled frames come back exactly. How fast it is written is
+// benchmarks/bench_gltf.cpp's business.
+TEST(Gltf, LargeMotionHasASmallOverheadPerFrame) {
   auto dir = tempDir("gltf-large");
   const Mesh mesh = grid(44);  // 2025 vertices
   ASSERT_EQ(mesh.numVertices(), 2025);
   const int T = 300;
   const std::string path = (dir / "large.glb").string();
   std::vector<Vertices> kept;
-  const auto t0 = std::chrono::steady_clock::now();
   {
     GltfAnimationWriter w(path, mesh, T, 30);
     for (int k = 0; k < T; ++k) {
-      Vertices V = frameOf(mesh.V, k);
+      Vertices V = turnDriftSquash(mesh.V, k);
       if (k % 37 == 0 || k == T - 1 || k == 31 || k == 32) kept.push_back(V);
       w.addFrame(V);
     }
     w.finish();
   }
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const auto bytes = fs::file_size(path);
-  const double perFrame = double(bytes) / T;
+  const double perFrame = double(fs::file_size(path)) / T;
   const double payload = 12.0 * mesh.numVertices();
-  std::cout << "[ gltf     ] " << mesh.numVertices() << " vertices x " << T << " frames: " << bytes
-            << " bytes (" << perFrame << " per frame, " << payload
-            << " of them positions), written in " << seconds << " s\n";
-  EXPECT_LT(seconds, 5.0);
   EXPECT_GT(perFrame, payload);
   EXPECT_LT(perFrame - payload, 1024.0) << "JSON and weights overhead per frame";
   EXPECT_EQ(filesIn(dir), std::vector<std::string>{"large.glb"});
 
-  const auto t1 = std::chrono::steady_clock::now();
   GlbAnimation a(path);
   const auto& s = a.summary();
   EXPECT_EQ(s.keyTimes.size(), size_t(T));
@@ -638,7 +621,4 @@ TEST(Gltf, LargeMotionStreamsQuickly) {
   for (int k = 0; k < T; ++k)
     if (k % 37 == 0 || k == T - 1 || k == 31 || k == 32)
       EXPECT_LT(relError(a.frameAt(s.keyTimes[size_t(k)]).V, kept[i++]), 1e-6) << "frame " << k;
-  std::cout << "[ gltf     ] validated and sampled in "
-            << std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count()
-            << " s\n";
 }

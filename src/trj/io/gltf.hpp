@@ -1,7 +1,8 @@
 // glTF 2.0 binary (.glb) export of an animated triangle mesh, so that an animation
 // computed by trj plays in common viewers (three.js and its gltf-viewer, Blender's
-// importer, the Khronos sample viewer, Filament-based viewers), plus a reader that
-// validates such a file and evaluates its animation as a viewer would.
+// importer, the Khronos sample viewer, Filament-based viewers). trj writes glTF and
+// never reads it: the tests read the files back with tinygltf
+// (tests/support/gltf.hpp).
 //
 // Layout (all core glTF 2.0, no extension):
 // - One binary file: the 12-byte header, a JSON chunk padded with spaces to 4 bytes,
@@ -125,68 +126,5 @@ class GltfAnimationWriter {
 void writeGltfAnimation(const std::string& path, const Mesh& mesh,
                         const std::vector<Vertices>& frames, double fps,
                         const GltfOptions& options = {});
-
-/// What inspectGlb / GlbAnimation found in a .glb.
-struct GltfSummary {
-  uint64_t fileBytes = 0;
-  uint64_t jsonBytes = 0, binBytes = 0;  ///< chunk lengths, padding included
-  std::string version, generator;        ///< asset.version, asset.generator
-  int numNodes = 0, numMeshes = 0, numAccessors = 0, numBufferViews = 0;
-  int numVertices = 0, numFaces = 0;  ///< of the first mesh's first primitive
-  Faces F;                            ///< that primitive's triangles, #F by 3
-  std::vector<int> targetsPerMesh;    ///< morph targets of each mesh
-  bool normalTargets = false;         ///< every morph target has a NORMAL displacement
-  std::vector<int> weightKeys;        ///< input count of each sampler driving weights
-  std::vector<double> keyTimes;       ///< distinct key times of those samplers, sorted (s)
-  double duration = 0;                ///< the last key time of any sampler (s)
-};
-
-/// The geometry a viewer shows at one time.
-struct GlbFrame {
-  Vertices V;  ///< #V by 3 positions in scene coordinates
-  Vertices N;  ///< #V by 3 unit normals (blended with the weights, then normalised)
-};
-
-/// A .glb read into memory and validated, able to evaluate its animation.
-/// Validation (each failure throws InputError(path, ...)): the GLB header (magic,
-/// version 2, length = file size), chunk types, lengths and 4-byte alignment;
-/// asset.version "2.0"; the BIN buffer's byteLength against the chunk; every
-/// bufferView inside its buffer, every accessor inside its bufferView, offsets
-/// multiples of the component size (4 for vertex attributes), known component
-/// types and types, finite float data, declared min/max equal to the data's
-/// (exactly, as float32 values), required min/max (POSITION and morph POSITION,
-/// sampler inputs) present; triangle indices in range and not the restart value;
-/// every morph target with the base's vertex count; mesh.weights and
-/// extras.targetNames with one entry per target; node and scene references and a
-/// node tree without cycles; animation samplers with strictly increasing, non-negative
-/// times and output counts equal to input count x targets (weights) or input count
-/// (translation, rotation, scale), x 3 for CUBICSPLINE. Not supported (InputError):
-/// external or data-URI buffers, sparse accessors, non-triangle primitives.
-/// The file is held in memory: meant for tests and `trj info`, not for huge files.
-class GlbAnimation {
- public:
-  /// Reads and validates `path` (see above). Throws InputError(path, ...).
-  explicit GlbAnimation(const std::string& path);
-  ~GlbAnimation();
-  GlbAnimation(GlbAnimation&&) noexcept;
-  GlbAnimation& operator=(GlbAnimation&&) noexcept;
-
-  const GltfSummary& summary() const;
-
-  /// The mesh shown at time `t` (seconds): every animation channel sampled at `t`
-  /// (LINEAR, STEP; rotation by slerp), node transforms composed from the scene
-  /// roots, morph targets applied with the node's weights. Exactly one visible mesh
-  /// node (non-singular world transform) with one primitive is expected, as in files
-  /// GltfAnimationWriter writes. Throws InputError(path, ...) otherwise, or for
-  /// CUBICSPLINE samplers.
-  GlbFrame frameAt(double t) const;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
-
-/// GlbAnimation(path).summary(). Throws InputError(path, ...) as GlbAnimation.
-GltfSummary inspectGlb(const std::string& path);
 
 }  // namespace trj
