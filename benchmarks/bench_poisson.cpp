@@ -1,4 +1,4 @@
-// Factorisation and multi-column solve of the Poisson system (DESIGN.md section 8
+// Factorisation and multi-column solve of the Poisson system (docs/method.md section 8
 // measured Eigen SimplicialLDLT at 40 ms factor / 67 ms for 96 columns on a
 // 10,242-vertex sphere). Run: build/benchmarks/bench_poisson
 #include <benchmark/benchmark.h>

@@ -16,7 +16,7 @@ struct Setup {
   MeshFeatures mesh;
   TrjModel model{nullptr};
   torch::Tensor poses, betas, target;
-  Setup(const std::string& method, int faces, bool small) {
+  Setup(Method method, int faces, bool small) {
     config.method = method;
     if (small) {
       config.posing_hidden = {256, 128, 64};
@@ -32,7 +32,7 @@ struct Setup {
   }
 };
 
-void trainStep(benchmark::State& state, const std::string& method, bool small) {
+void trainStep(benchmark::State& state, Method method, bool small) {
   Setup s(method, int(state.range(0)), small);
   torch::optim::Adam opt(s.model->parameters(), torch::optim::AdamOptions(1e-3));
   for (auto _ : state) {
@@ -47,7 +47,7 @@ void trainStep(benchmark::State& state, const std::string& method, bool small) {
   state.counters["frames/s"] = benchmark::Counter(double(s.config.window), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-void inferWindow(benchmark::State& state, const std::string& method) {
+void inferWindow(benchmark::State& state, Method method) {
   Setup s(method, int(state.range(0)), false);
   s.model->eval();
   torch::NoGradGuard g;
@@ -60,12 +60,12 @@ void inferWindow(benchmark::State& state, const std::string& method) {
 }
 }  // namespace
 
-BENCHMARK_CAPTURE(trainStep, trj_release_sizes, "trj", false)->Arg(508)->Arg(2000)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(trainStep, trj_demo_sizes, "trj", true)->Arg(508)->Arg(2000)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(trainStep, njf_demo_sizes, "njf", true)->Arg(508)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(trainStep, vertex_ode_demo_sizes, "vertex_ode", true)->Arg(508)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(inferWindow, trj, "trj")->Arg(2000)->Arg(12700)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(inferWindow, njf, "njf")->Arg(12700)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(trainStep, trj_release_sizes, Method::trj, false)->Arg(508)->Arg(2000)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(trainStep, trj_demo_sizes, Method::trj, true)->Arg(508)->Arg(2000)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(trainStep, njf_demo_sizes, Method::njf, true)->Arg(508)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(trainStep, vertex_ode_demo_sizes, Method::vertex_ode, true)->Arg(508)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(inferWindow, trj, Method::trj)->Arg(2000)->Arg(12700)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(inferWindow, njf, Method::njf)->Arg(12700)->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv) {
   bool cache = true;

@@ -38,3 +38,18 @@ endfunction()
 trj_add_tests(unit trj_base unit)
 trj_add_tests(ml trj_ml ml)
 trj_add_tests(cli trj_base cli)
+
+# The glTF writer's independent check (support/gltf.hpp) reads the files back with
+# tinygltf: libtinygltf-dev, which Debian ships as a compiled shared library, so no
+# test defines TINYGLTF_IMPLEMENTATION.
+find_package(TinyGLTF REQUIRED)
+foreach(t test_gltf test_cli_retarget_slow)
+  target_link_libraries(${t} PRIVATE TinyGLTF::TinyGLTF)
+endforeach()
+
+# The one-way layers of src/trj (core < config, geometry < io < body < nn, render,
+# data < train < retarget < eval), checked over the #include lines, and a check that
+# the checker itself fails on trees that break them.
+add_test(NAME check_layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.sh)
+add_test(NAME check_layers_selftest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers_selftest.sh)
+set_tests_properties(check_layers check_layers_selftest PROPERTIES LABELS unit TIMEOUT 60)

@@ -37,7 +37,7 @@ for dir in "$root"/*/; do
       echo "${file#"$root"/}:$line: $from (layer ${rank[$from]}) includes trj/$to/ (layer ${rank[$to]})"
       status=1
     fi
-  done < <(grep -n '#include "trj/' "$dir"* 2>/dev/null || true)
+  done < <(grep -Hn '#include "trj/' "$dir"* 2>/dev/null || true)
 done
 if [ "$status" -eq 0 ]; then echo "check_layers: no include from a lower layer to a higher one"; fi
 exit "$status"

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "support/meshes.hpp"
+#include "support/tiny_configs.hpp"
 #include "trj/eval/experiment.hpp"
 #include "trj/nn/runtime.hpp"
 #include "trj/train/checkpoint.hpp"
@@ -17,19 +18,6 @@ namespace fs = std::filesystem;
 namespace {
 void writeJson(const fs::path& path, const nlohmann::json& j) { std::ofstream(path) << j.dump(2); }
 
-nlohmann::json trainConfig(const std::string& method, int steps) {
-  return {{"data", {{"dataset", "replaced by the experiment"}}},
-          {"model",
-           {{"method", method},
-            {"window", 16},
-            {"posing_hidden", {32}},
-            {"residual_hidden", {16}},
-            {"vertex_ode_hidden", {16}},
-            {"features", {{"face_mlp", {16}}, {"face_out", 8}, {"wks_eigenpairs", 12}, {"wks_energies", 8}}}}},
-          {"max_steps", steps},
-          {"wks_cache", false}};
-}
-
 bool contains(const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); }
 }  // namespace
 
@@ -40,8 +28,8 @@ TEST(Experiment, TrainsSourcesFirstWritesTheTableAndSkipsWhatIsDone) {
                                 {"builtin",
                                  {{"faces", 500}, {"train_subjects", 1}, {"test_subjects", 1}, {"frames", 24},
                                   {"categories", {"walk"}}}}});
-  writeJson(dir / "trj.json", trainConfig("trj", 3));
-  writeJson(dir / "njf.json", trainConfig("njf", 3));
+  writeJson(dir / "trj.json", test::tinyTrainJson("trj", 3, 16));
+  writeJson(dir / "njf.json", test::tinyTrainJson("njf", 3, 16));
   ExperimentConfig c;
   c.out = (dir / "out").string();
   c.dataset_config = (dir / "data.json").string();
@@ -67,7 +55,7 @@ TEST(Experiment, TrainsSourcesFirstWritesTheTableAndSkipsWhatIsDone) {
   EXPECT_EQ(second.eval.markdown, first.eval.markdown);
 
   // NJF's config changes: NJF trains again, and so does TRJ, which starts from it.
-  writeJson(dir / "njf.json", trainConfig("njf", 4));
+  writeJson(dir / "njf.json", test::tinyTrainJson("njf", 4, 16));
   ExperimentResult third = runExperiment(c, "test", false);
   EXPECT_TRUE(contains(third.skipped, "dataset"));
   EXPECT_FALSE(contains(third.skipped, "train njf"));

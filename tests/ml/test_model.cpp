@@ -29,6 +29,14 @@ struct Fixture {
     features = buildMeshFeatures(mesh, config, /*useCache=*/false);
   }
 };
+/// A model of the fixture's config initialised from `seed`, then 8 frames of random
+/// poses (6 angles) and random betas, drawn in that order.
+struct Seeded {
+  TrjModel model;
+  torch::Tensor poses, betas;
+  Seeded(const Fixture& f, uint64_t seed)
+      : model((torch::manual_seed(seed), f.config), 6), poses(torch::randn({8, 6})), betas(torch::randn({16})) {}
+};
 }  // namespace
 
 TEST(Model, WindowShapesForEveryMethod) {
@@ -54,10 +62,8 @@ TEST(Model, WindowShapesForEveryMethod) {
 
 TEST(Model, ResidualStartsAtZeroAndIsCarriedAcrossWindows) {
   Fixture f(Method::trj);
-  torch::manual_seed(2);
-  TrjModel model(f.config, 6);
+  auto [model, poses, betas] = Seeded(f, 2);
   SequenceState s = model->startSequence(f.features);
-  torch::Tensor poses = torch::randn({8, 6}), betas = torch::randn({16});
   WindowOutput a = model->forwardWindow(f.features, poses, betas, 0.1, s);
   EXPECT_EQ(a.residual[0].abs().max().item<float>(), 0.0f);  // J^R(t_0) = 0
   EXPECT_GT(a.residual[7].abs().max().item<float>(), 0.0f);
@@ -68,10 +74,8 @@ TEST(Model, ResidualStartsAtZeroAndIsCarriedAcrossWindows) {
 
 TEST(Model, EveryParameterGetsAGradientAfterOneStep) {
   Fixture f(Method::trj);
-  torch::manual_seed(3);
-  TrjModel model(f.config, 6);
+  auto [model, poses, betas] = Seeded(f, 3);
   SequenceState s = model->startSequence(f.features);
-  torch::Tensor poses = torch::randn({8, 6}), betas = torch::randn({16});
   torch::Tensor target = f.features.restCentred.unsqueeze(0).expand({8, -1, -1}) * 1.1;
   // Two windows, so A^R reads a predicted residual, as in training.
   model->forwardWindow(f.features, poses, betas, 1.0 / 30, s);
@@ -111,10 +115,8 @@ TEST(Model, DetachSwitchStopsTheEncodersGradient) {
 
 TEST(Model, NoGradInferenceMatchesTheGraphForward) {
   Fixture f(Method::trj);
-  torch::manual_seed(5);
-  TrjModel model(f.config, 6);
+  auto [model, poses, betas] = Seeded(f, 5);
   model->eval();
-  torch::Tensor poses = torch::randn({8, 6}), betas = torch::randn({16});
   SequenceState s1 = model->startSequence(f.features), s2 = model->startSequence(f.features);
   torch::Tensor a = model->forwardWindow(f.features, poses, betas, 1.0 / 30, s1).X;
   torch::NoGradGuard g;  // no graph: the inference path
@@ -124,9 +126,7 @@ TEST(Model, NoGradInferenceMatchesTheGraphForward) {
 
 TEST(Model, ResidualSwitchedOffLeavesThePosingJacobians) {
   Fixture f(Method::trj);
-  torch::manual_seed(5);
-  TrjModel model(f.config, 6);
-  torch::Tensor poses = torch::randn({8, 6}), betas = torch::randn({16});
+  auto [model, poses, betas] = Seeded(f, 5);
   SequenceState on = model->startSequence(f.features);
   WindowOutput full = model->forwardWindow(f.features, poses, betas, 0.1, on);
   model->setResidualEnabled(false);

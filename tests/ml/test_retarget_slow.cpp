@@ -17,9 +17,12 @@
 
 #include "support/datasets.hpp"
 #include "support/meshes.hpp"
+#include "support/motions.hpp"
+#include "support/tiny_configs.hpp"
 #include "trj/body/amass.hpp"
 #include "trj/body/body_model.hpp"
 #include "trj/body/procedural_motion.hpp"
+#include "trj/config/json_config.hpp"
 #include "trj/io/obj.hpp"
 #include "trj/io/pc2.hpp"
 #include "trj/nn/runtime.hpp"
@@ -40,17 +43,8 @@ namespace {
 // The tiny model of the CLI tests, trained for two steps.
 std::string tinyCheckpoint(const fs::path& dir) {
   std::string data = tinyDataset((dir / "data").string(), {"walk"}, 16, 1, 0);
-  TrainConfig c;
+  TrainConfig c = parseConfig<TrainConfig>(tinyTrainJson("trj", 2, 8), "tinyTrainJson");
   c.data.dataset = data;
-  c.model.window = 8;
-  c.model.posing_hidden = {32};
-  c.model.residual_hidden = {16};
-  c.model.features.face_mlp = {16};
-  c.model.features.face_out = 8;
-  c.model.features.wks_eigenpairs = 12;
-  c.model.features.wks_energies = 8;
-  c.wks_cache = false;
-  c.max_steps = 2;
   TrainOptions o;
   o.runDir = (dir / "run").string();
   o.overwrite = true;
@@ -167,16 +161,8 @@ MotionSourceOptions sourceOptions(int frames = 0) {
 
 TEST(MotionSource, AmassFileGivesBackTheMotionItWasWrittenFrom) {
   auto dir = tempDir("motion-amass");
-  ProceduralMotionOptions po;
-  po.frames = 31;
-  po.fps = 60;
-  Motion walk = makeProceduralMotion("walk", po);
-  Motion amass = walk;
-  amass.skeleton = smplhSkeleton();
-  amass.poses = mapPoses(walk.poses, walk.skeleton, smplhSkeleton());
-  amass.betas = Eigen::VectorXd::Zero(16);
-  const Eigen::Vector3d root = proceduralReferenceBody().joints.row(0).transpose();
-  amass = yUpToZUp(amass, root);  // AMASS stores Z up
+  Motion walk;
+  const Motion amass = amassWalk(31, 60, &walk);
   for (bool compressed : {false, true}) {
     std::string path = (dir / (compressed ? "c.npz" : "u.npz")).string();
     saveAmass(amass, path, compressed);

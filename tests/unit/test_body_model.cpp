@@ -2,13 +2,14 @@
 // against an independent plain-loop implementation of SMPL (Loper et al. 2015).
 #include <gtest/gtest.h>
 
-#include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <random>
 #include <unistd.h>
 
+#include "support/body_models.hpp"
 #include "support/npy.hpp"
 #include "trj/body/body_model.hpp"
 #include "trj/core/error.hpp"
@@ -16,6 +17,7 @@
 
 namespace fs = std::filesystem;
 using namespace trj;
+using trj::test::randomModel;
 
 namespace {
 
@@ -23,46 +25,6 @@ fs::path tempDir() {
   fs::path d = fs::temp_directory_path() / ("trj_test_body_model_" + std::to_string(::getpid()));
   fs::create_directories(d);
   return d;
-}
-
-/// A random model: V vertices, the given tree, S shape and D DMPL components.
-BodyModel randomModel(int V, const std::vector<int>& parents, int S, int D, unsigned seed,
-                      int weightsPerVertex = 0 /* 0 = dense */, bool zeroPosedirs = false) {
-  std::mt19937 g(seed);
-  std::uniform_real_distribution<double> u(-1, 1), pos(0.05, 1);
-  const int J = int(parents.size());
-  BodyModel m;
-  m.skeleton.parents = parents;
-  for (int j = 0; j < J; ++j) m.skeleton.names.push_back("joint" + std::to_string(j));
-  m.v_template.resize(V, 3);
-  for (int i = 0; i < V * 3; ++i) m.v_template.data()[i] = u(g);
-  m.faces.resize(V - 2, 3);
-  for (int f = 0; f < V - 2; ++f) m.faces.row(f) << f, f + 1, f + 2;
-  m.shapedirs.resize(3 * V, S);
-  for (int i = 0; i < 3 * V * S; ++i) m.shapedirs.data()[i] = 0.1 * u(g);
-  m.posedirs = RowMatrixXd::Zero(3 * V, 9 * (J - 1));
-  if (!zeroPosedirs)
-    for (int i = 0; i < m.posedirs.size(); ++i) m.posedirs.data()[i] = 0.05 * u(g);
-  m.J_regressor.resize(J, V);
-  for (int j = 0; j < J; ++j) {
-    for (int v = 0; v < V; ++v) m.J_regressor(j, v) = pos(g);
-    m.J_regressor.row(j) /= m.J_regressor.row(j).sum();
-  }
-  m.weights = RowMatrixXd::Zero(V, J);
-  for (int v = 0; v < V; ++v) {
-    if (weightsPerVertex == 0) {
-      for (int j = 0; j < J; ++j) m.weights(v, j) = (v + j) % 3 == 0 ? 0.0 : pos(g);
-      if (m.weights.row(v).sum() == 0) m.weights(v, 0) = 1;
-    } else {
-      for (int k = 0; k < weightsPerVertex; ++k) m.weights(v, int(g() % unsigned(J))) += pos(g);
-    }
-    m.weights.row(v) /= m.weights.row(v).sum();
-  }
-  if (D > 0) {
-    m.dmpl_eigvec.resize(3 * V, D);
-    for (int i = 0; i < 3 * V * D; ++i) m.dmpl_eigvec.data()[i] = 0.02 * u(g);
-  }
-  return m;
 }
 
 const std::vector<int> kTree5 = {-1, 0, 0, 1, 1};  // two branches below joint 0 and 1
@@ -191,16 +153,6 @@ RowMatrixXd randomPose(int J, unsigned seed, double scale = 1.2) {
 std::vector<double> toStd(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 std::vector<double> toStd(const RowMatrixXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
-template <typename F>
-std::string errorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
 }  // namespace
 
 // ---- forward pass ------------------------------------------------------------
@@ -314,28 +266,28 @@ TEST(BodyModelForward, RejectsBadInput) {
 }
 
 // An SMPL-H-sized model (6890 vertices, 52 joints, 459 pose blend components, 4
-// skinning weights per vertex): posing must be fast enough for dataset generation.
-TEST(BodyModelForward, SmplSizedModelIsFastAndCorrect) {
+// sparse skinning weights per vertex): the blocked sequence path gives every frame
+// exactly as a single pose() does. Its speed is benchmarks/bench_body_model.cpp's.
+TEST(BodyModelForward, SmplSizedSequenceMatchesSinglePoses) {
   std::vector<int> parents = {-1};
   for (int j = 1; j < 52; ++j) parents.push_back((j - 1) / 2);
   BodyModel m = randomModel(6890, parents, 16, 8, 51, 4);
-  const int N = 200;
+  const int N = 40;
   RowMatrixXd poses(N, 156), trans = RowMatrixXd::Zero(N, 3);
   std::mt19937 g(7);
   std::uniform_real_distribution<double> u(-0.5, 0.5);
   for (int i = 0; i < poses.size(); ++i) poses.data()[i] = u(g);
   BodyPoser poser(m, Eigen::VectorXd::Constant(16, 0.3));
-  Vertices frame;
-  auto t0 = std::chrono::steady_clock::now();
+  const std::vector<int> checked = {0, 17, 32, N - 1};  // both blocks of 32 frames
+  std::vector<Vertices> frames;
   poser.poseSequence(poses, trans, RowMatrixXd(), [&](int f, const BodyOutput& o) {
-    if (f == 137) frame = o.verts;
+    if (std::count(checked.begin(), checked.end(), f)) frames.push_back(o.verts);
   });
-  double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("[ timing   ] 6890 vertices, 52 joints: %.2f ms per frame\n", 1e3 * s / N);
-  RecordProperty("ms_per_frame", std::to_string(1e3 * s / N));
-  BodyOutput o = poser.pose(poses.row(137), Eigen::Vector3d::Zero());
-  EXPECT_LT((o.verts - frame).cwiseAbs().maxCoeff(), 1e-12);
-  EXPECT_LT(s / N, 0.02);  // dataset generation budget: 1000 frames in well under 20 s
+  ASSERT_EQ(frames.size(), checked.size());
+  for (size_t k = 0; k < checked.size(); ++k) {
+    BodyOutput o = poser.pose(poses.row(checked[k]), Eigen::Vector3d::Zero());
+    EXPECT_LT((o.verts - frames[k]).cwiseAbs().maxCoeff(), 1e-12) << "frame " << checked[k];
+  }
 }
 
 // ---- files -----------------------------------------------------------------
@@ -407,7 +359,7 @@ TEST(BodyModelFile, ReadsForeignLayout) {
   loadDmpl(r, (dir / "dmpl.npz").string());
   EXPECT_EQ(r.dmpl_eigvec, withD.dmpl_eigvec);
   BodyModel small = randomModel(20, kTree5, 3, 0, 73);
-  std::string msg = errorOf([&] { loadDmpl(small, (dir / "dmpl.npz").string()); });
+  std::string msg = test::inputErrorOf([&] { loadDmpl(small, (dir / "dmpl.npz").string()); });
   EXPECT_NE(msg.find("eigvec"), std::string::npos) << msg;
   fs::remove_all(dir);
 }
@@ -430,26 +382,9 @@ TEST(BodyModelFile, CleanErrorsForMissingAndMisShapedEntries) {
   BodyModel m = randomModel(20, kTree5, 2, 0, 91);
   saveBodyModel(m, good);
   const NpzArchive base = readNpz(good);
-  for (const char* name : {"v_template", "f", "shapedirs", "posedirs", "J_regressor", "weights", "kintree_table"}) {
-    NpzArchive a = base;
-    a.erase(name);
-    writeNpz(bad, a);
-    std::string msg = errorOf([&] { loadBodyModel(bad); });
-    EXPECT_NE(msg.find(name), std::string::npos) << name << ": " << msg;
-    EXPECT_NE(msg.find("bad.npz"), std::string::npos) << msg;
-  }
-  auto withEntry = [&](const std::string& name, NpyArray e) {
-    NpzArchive a = base;
-    a[name] = std::move(e);
-    writeNpz(bad, a);
-    return errorOf([&] { loadBodyModel(bad); });
-  };
-  auto zeros = [](std::vector<int64_t> shape) { return trj::test::zerosArray(shape); };
-  struct Case {
-    std::string entry;
-    NpyArray value;
-  };
-  std::vector<Case> cases = {
+  const test::NpzLoad load = [](const std::string& p) { loadBodyModel(p); };
+  auto zeros = [](std::vector<int64_t> shape) { return test::zerosArray(shape); };
+  const std::vector<test::BadEntry> badEntries = {
       {"posedirs", zeros({20, 3, 35})},       // 9 (J - 1) = 36
       {"posedirs", zeros({20, 3})},
       {"shapedirs", zeros({19, 3, 2})},
@@ -464,16 +399,14 @@ TEST(BodyModelFile, CleanErrorsForMissingAndMisShapedEntries) {
       {"kintree_table", NpyArray::fromInt64({-1, 0, 0, 1, 1}, {5})},
       {"weights", NpyArray::fromString("not numbers")},
   };
-  for (const Case& c : cases) {
-    std::string msg = withEntry(c.entry, c.value);
-    EXPECT_NE(msg.find("entry '" + c.entry + "'"), std::string::npos) << c.entry << ": " << msg;
-  }
+  test::expectEntryErrors(base, bad, load,
+                          {"v_template", "f", "shapedirs", "posedirs", "J_regressor", "weights", "kintree_table"}, badEntries);
   // A non-finite value.
   NpyArray vt = NpyArray::fromMatrix(m.v_template);
   {
     std::vector<double> v = vt.toDoubles();
     v[7] = std::numeric_limits<double>::infinity();
-    std::string msg = withEntry("v_template", NpyArray::fromDoubles(v, {20, 3}));
+    std::string msg = test::errorWithEntry(base, bad, load, "v_template", NpyArray::fromDoubles(v, {20, 3}));
     EXPECT_NE(msg.find("non-finite"), std::string::npos) << msg;
   }
   EXPECT_THROW(loadBodyModel((dir / "missing.npz").string()), InputError);

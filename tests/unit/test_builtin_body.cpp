@@ -6,7 +6,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -24,21 +23,15 @@ namespace {
 
 constexpr int kMaxGridTested = 6;  // 18288 faces; the issue asks for about 1k to 15k
 
-/// Bodies are built once per grid and shared by the tests of this file, with the
-/// seconds each build took.
-std::map<int, double>& buildSeconds() {
-  static std::map<int, double> s;
-  return s;
-}
+/// Bodies are built once per grid and shared by the tests of this file. How long a
+/// build takes is measured by benchmarks/bench_builtin_body.cpp.
 const BuiltinBody& body(int grid) {
   static std::map<int, BuiltinBody> cache;
   auto it = cache.find(grid);
   if (it == cache.end()) {
     BuiltinBodyOptions o;
     o.targetFaces = builtinFaceCount(grid);
-    auto t0 = std::chrono::steady_clock::now();
     it = cache.emplace(grid, makeBuiltinBody(o)).first;
-    buildSeconds()[grid] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   return it->second;
 }
@@ -479,16 +472,6 @@ TEST(BuiltinBody, BadInput) {
   Mesh m = builtinMesh(500, unit(0, 1.0));
   EXPECT_EQ(m.F.rows(), builtinFaceCount(1));
   EXPECT_EQ(m.V, builtinShapedVertices(body(1), unit(0, 1.0)));
-}
-
-TEST(BuiltinBody, BuildTimes) {
-  // The first build in a process also measures the mean body once (a finer sampling).
-  for (int n = 1; n <= kMaxGridTested; ++n) {
-    const BuiltinBody& b = body(n);
-    std::cout << "[ measure  ] grid " << n << ": " << b.model.faces.rows() << " faces, " << b.model.numVertices()
-              << " vertices, built in " << buildSeconds()[n] << " s\n";
-    EXPECT_LT(buildSeconds()[n], 10.0);
-  }
 }
 
 }  // namespace

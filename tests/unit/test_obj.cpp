@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "support/meshes.hpp"
+#include "support/files.hpp"
 #include "trj/core/error.hpp"
 #include "trj/io/obj.hpp"
 
@@ -11,11 +12,6 @@ using namespace trj;
 using namespace trj::test;
 
 namespace {
-std::string writeText(const std::filesystem::path& dir, const std::string& name, const std::string& text) {
-  auto p = dir / name;
-  std::ofstream(p, std::ios::binary) << text;
-  return p.string();
-}
 std::string errorOf(const std::string& path) {
   try {
     readObj(path);
@@ -38,9 +34,9 @@ TEST(Obj, RoundTrip) {
 
 TEST(Obj, PolygonsAreTriangulatedAndExtrasIgnored) {
   auto dir = tempDir("obj-quads");
-  auto p = writeText(dir, "q.obj",
-                     "# a quad and a pentagon\nmtllib missing.mtl\no thing\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
-                     "v 2 0 0\nvt 0 0\nvn 0 0 1\nusemtl red\nf 1/1/1 2/1/1 3/1/1 4/1/1\nf 2 5 3\ns off\n");
+  auto p = test::writeTextFile(dir / "q.obj",
+                               "# a quad and a pentagon\nmtllib missing.mtl\no thing\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+                               "v 2 0 0\nvt 0 0\nvn 0 0 1\nusemtl red\nf 1/1/1 2/1/1 3/1/1 4/1/1\nf 2 5 3\ns off\n");
   Mesh m = readObj(p);
   EXPECT_EQ(m.numVertices(), 5);
   EXPECT_EQ(m.numFaces(), 3);
@@ -48,7 +44,7 @@ TEST(Obj, PolygonsAreTriangulatedAndExtrasIgnored) {
 
 TEST(Obj, NegativeIndicesAreRelative) {
   auto dir = tempDir("obj-neg");
-  Mesh m = readObj(writeText(dir, "n.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n"));
+  Mesh m = readObj(test::writeTextFile(dir / "n.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n"));
   EXPECT_EQ(m.F(0, 0), 0);
   EXPECT_EQ(m.F(0, 2), 2);
 }
@@ -56,16 +52,16 @@ TEST(Obj, NegativeIndicesAreRelative) {
 TEST(Obj, MalformedInputsNameTheFileAndProblem) {
   auto dir = tempDir("obj-bad");
   std::string e;
-  e = errorOf(writeText(dir, "empty.obj", ""));
+  e = errorOf(test::writeTextFile(dir / "empty.obj", ""));
   EXPECT_NE(e.find("empty.obj: file is empty"), std::string::npos) << e;
-  e = errorOf(writeText(dir, "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n"));
+  e = errorOf(test::writeTextFile(dir / "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n"));
   EXPECT_NE(e.find("range.obj"), std::string::npos) << e;
   EXPECT_NE(e.find("range.obj:4: face uses vertex 9"), std::string::npos) << e;
-  e = errorOf(writeText(dir, "nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n"));
+  e = errorOf(test::writeTextFile(dir / "nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n"));
   EXPECT_NE(e.find("nan.obj:2: non-finite"), std::string::npos) << e;
-  e = errorOf(writeText(dir, "word.obj", "v 0 0 0\nv 1 0 0\nv 0 one 0\nf 1 2 3\n"));
+  e = errorOf(test::writeTextFile(dir / "word.obj", "v 0 0 0\nv 1 0 0\nv 0 one 0\nf 1 2 3\n"));
   EXPECT_NE(e.find("word.obj:3: 'one' is not a number"), std::string::npos) << e;
-  e = errorOf(writeText(dir, "short.obj", "v 0 0\nf 1 1 1\n"));
+  e = errorOf(test::writeTextFile(dir / "short.obj", "v 0 0\nf 1 1 1\n"));
   EXPECT_NE(e.find("short.obj:1: vertex has fewer than 3"), std::string::npos) << e;
   e = errorOf((dir / "missing.obj").string());
   EXPECT_NE(e.find("missing.obj: no such file"), std::string::npos) << e;
@@ -73,10 +69,10 @@ TEST(Obj, MalformedInputsNameTheFileAndProblem) {
   EXPECT_NE(e.find("is a folder"), std::string::npos) << e;
   std::string binary(2048, '\0');
   for (size_t i = 0; i < binary.size(); ++i) binary[i] = char((i * 131) % 256);
-  e = errorOf(writeText(dir, "binary.obj", binary));
+  e = errorOf(test::writeTextFile(dir / "binary.obj", binary));
   EXPECT_NE(e.find("binary.obj: binary data"), std::string::npos) << e;
-  e = errorOf(writeText(dir, "nofaces.obj", "v 0 0 0\nv 1 0 0\n"));
+  e = errorOf(test::writeTextFile(dir / "nofaces.obj", "v 0 0 0\nv 1 0 0\n"));
   EXPECT_NE(e.find("no faces"), std::string::npos) << e;
-  e = errorOf(writeText(dir, "text.obj", "hello world\nthis is not a mesh\n"));
+  e = errorOf(test::writeTextFile(dir / "text.obj", "hello world\nthis is not a mesh\n"));
   EXPECT_NE(e.find("no vertices"), std::string::npos) << e;
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 #include "trj/body/rotation.hpp"
 
@@ -30,6 +31,16 @@ Eigen::Matrix3d randomRotation(std::mt19937& rng) {
   return Eigen::AngleAxisd(u(rng), randomUnit(rng)).toRotationMatrix();
 }
 
+/// `n` random axis-angle vectors with angles below pi (where the axis-angle of a
+/// rotation is unique), drawn from `seed`.
+std::vector<Eigen::Vector3d> randomAxisAngles(unsigned seed, int n) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, M_PI - 1e-6);
+  std::vector<Eigen::Vector3d> out;
+  for (int i = 0; i < n; ++i) out.push_back(randomUnit(rng) * u(rng));
+  return out;
+}
+
 double rotationDefect(const Eigen::Matrix3d& R) {
   return std::max((R.transpose() * R - Eigen::Matrix3d::Identity()).norm(), std::abs(R.determinant() - 1));
 }
@@ -37,10 +48,7 @@ double rotationDefect(const Eigen::Matrix3d& R) {
 }  // namespace
 
 TEST(Rotation, AxisAngleMatrixRoundTrip) {
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<double> u(0, M_PI - 1e-6);
-  for (int i = 0; i < 500; ++i) {
-    Eigen::Vector3d aa = randomUnit(rng) * u(rng);
+  for (const Eigen::Vector3d& aa : randomAxisAngles(1, 500)) {
     Eigen::Matrix3d R = axisAngleToMatrix(aa);
     EXPECT_LT(rotationDefect(R), 1e-12);
     EXPECT_LT((matrixToAxisAngle(R) - aa).norm(), 1e-9) << aa.transpose();
@@ -75,10 +83,7 @@ TEST(Rotation, AxisAngleSmallAndNearPi) {
 }
 
 TEST(Rotation, QuaternionAgreesWithMatrix) {
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> u(0, M_PI - 1e-6);
-  for (int i = 0; i < 200; ++i) {
-    Eigen::Vector3d aa = randomUnit(rng) * u(rng);
+  for (const Eigen::Vector3d& aa : randomAxisAngles(3, 200)) {
     Eigen::Quaterniond q = axisAngleToQuaternion(aa);
     EXPECT_NEAR(q.norm(), 1.0, 1e-14);
     EXPECT_LT((q.toRotationMatrix() - axisAngleToMatrix(aa)).norm(), 1e-12);

@@ -59,6 +59,28 @@ struct Builder {
     return e;
   }
   std::vector<int> loopOf(const Quad& q) const { return {q[0], q[1], q[2], q[3]}; }
+  /// Extrudes quad `face` as ring `r` of `part`, its loop stored as `loop`. A new
+  /// vertex copies the side and cross-section signs (a, b) of the vertex it comes
+  /// from on the limb's previous ring; one that comes from the torso gets them from
+  /// `fromTorso(slot, ring, tag)`, given that vertex's torso slot and ring.
+  Extrusion extrudeRing(int face, Part part, int r, const std::string& loop,
+                        void (*fromTorso)(int slot, int ring, CageTag& n)) {
+    Extrusion e = extrude(face, [&](const CageTag& from) {
+      CageTag n;
+      n.part = part;
+      n.ring = r;
+      if (from.part == Part::torso) {
+        fromTorso(from.slot, from.ring, n);
+      } else {
+        n.side = from.side;
+        n.a = from.a;
+        n.b = from.b;
+      }
+      return n;
+    });
+    c.loops[loop] = {e.ring.begin(), e.ring.end()};
+    return e;
+  }
 };
 
 HumanoidCage buildCage() {
@@ -103,22 +125,12 @@ HumanoidCage buildCage() {
     std::array<int, 4> prev{};
     for (int r = 1; r <= kLegRings; ++r) {
       prev = r == 1 ? std::array<int, 4>{} : e.ring;
-      e = B.extrude(legRoot[s], [r](const CageTag& from) {
-        CageTag n;
-        n.part = Part::leg;
-        n.ring = r;
-        if (from.part == Part::torso) {
-          n.side = kSlotSide[from.slot];
-          n.a = kSlotOuter[from.slot] ? 1 : -1;
-          n.b = kSlotFront[from.slot] ? 1 : -1;
-        } else {
-          n.side = from.side;
-          n.a = from.a;
-          n.b = from.b;
-        }
-        return n;
-      });
-      B.c.loops["L" + std::to_string(r) + sideName[s]] = {e.ring[0], e.ring[1], e.ring[2], e.ring[3]};
+      e = B.extrudeRing(legRoot[s], Part::leg, r, "L" + std::to_string(r) + sideName[s],
+                        [](int slot, int /*ring*/, CageTag& n) {
+                          n.side = kSlotSide[slot];
+                          n.a = kSlotOuter[slot] ? 1 : -1;
+                          n.b = kSlotFront[slot] ? 1 : -1;
+                        });
     }
     // Foot: extruded forward from the front face of the last leg segment.
     int front = -1;
@@ -142,43 +154,24 @@ HumanoidCage buildCage() {
     // Arm: ten rings from the shoulder to the finger tips.
     B.c.loops[std::string("armroot") + sideName[s]] = B.loopOf(B.c.quads[size_t(armRoot[s])]);
     for (int r = 1; r <= kArmRings; ++r) {
-      auto a = B.extrude(armRoot[s], [r](const CageTag& from) {
-        CageTag n;
-        n.part = Part::arm;
-        n.ring = r;
-        if (from.part == Part::torso) {
-          n.side = kSlotSide[from.slot];
-          n.a = kSlotFront[from.slot] ? 1 : -1;
-          n.b = from.ring == kTorsoRings - 1 ? 1 : -1;
-        } else {
-          n.side = from.side;
-          n.a = from.a;
-          n.b = from.b;
-        }
-        return n;
-      });
-      B.c.loops["A" + std::to_string(r) + sideName[s]] = {a.ring[0], a.ring[1], a.ring[2], a.ring[3]};
+      B.extrudeRing(armRoot[s], Part::arm, r, "A" + std::to_string(r) + sideName[s],
+                    [](int slot, int ring, CageTag& n) {
+                      n.side = kSlotSide[slot];
+                      n.a = kSlotFront[slot] ? 1 : -1;
+                      n.b = ring == kTorsoRings - 1 ? 1 : -1;
+                    });
     }
   }
   // Neck and head.
   B.c.loops["neckroot"] = B.loopOf(B.c.quads[size_t(neckRoot)]);
   for (int r = 1; r <= kHeadRings; ++r) {
-    auto h = B.extrude(neckRoot, [r](const CageTag& from) {
-      CageTag n;
-      n.part = Part::head;
-      n.ring = r;
-      n.side = 0;
-      if (from.part == Part::torso) {
-        n.a = kSlotSide[from.slot];
-        n.b = kSlotFront[from.slot] ? 1 : -1;
-      } else {
-        n.a = from.a;
-        n.b = from.b;
-      }
-      return n;
-    });
-    B.c.loops[(r <= 2 ? "N" + std::to_string(r) : "H" + std::to_string(r - 2))] = {
-        h.ring[0], h.ring[1], h.ring[2], h.ring[3]};
+    // The head is on the midline: side 0 on every ring.
+    B.extrudeRing(neckRoot, Part::head, r, r <= 2 ? "N" + std::to_string(r) : "H" + std::to_string(r - 2),
+                  [](int slot, int /*ring*/, CageTag& n) {
+                    n.side = 0;
+                    n.a = kSlotSide[slot];
+                    n.b = kSlotFront[slot] ? 1 : -1;
+                  });
   }
   return B.c;
 }

@@ -106,31 +106,35 @@ void ConfigVisitor::field(const std::string& key, std::string& value, const char
 }
 
 
+namespace {
+/// Reads the list `j` (nullptr: the key is absent, `value` keeps its default) into
+/// `value` if it is an array whose elements all pass `isElement`, else calls `fail`.
+template <class T, class IsElement, class Fail>
+void readList(const json* j, std::vector<T>& value, IsElement isElement, Fail fail) {
+  if (!j) return;
+  if (!j->is_array()) fail(*j);
+  for (const auto& e : *j)
+    if (!isElement(e)) fail(*j);
+  value = j->get<std::vector<T>>();
+}
+}  // namespace
+
 void ConfigVisitor::field(const std::string& key, std::vector<std::string>& value, const char*) {
   if (mode_ == Mode::write) { known_.push_back(key); json_[key] = value; return; }
-  const json* j = find(key);
-  if (!j) return;
-  if (!j->is_array()) typeError(key, "a list of strings", *j);
-  for (const auto& e : *j) if (!e.is_string()) typeError(key, "a list of strings", *j);
-  value = j->get<std::vector<std::string>>();
+  readList(find(key), value, [](const json& e) { return e.is_string(); },
+           [&](const json& j) { typeError(key, "a list of strings", j); });
 }
 
 void ConfigVisitor::field(const std::string& key, std::vector<double>& value, const char*) {
   if (mode_ == Mode::write) { known_.push_back(key); json_[key] = value; return; }
-  const json* j = find(key);
-  if (!j) return;
-  if (!j->is_array()) typeError(key, "a list of numbers", *j);
-  for (const auto& e : *j) if (!e.is_number()) typeError(key, "a list of numbers", *j);
-  value = j->get<std::vector<double>>();
+  readList(find(key), value, [](const json& e) { return e.is_number(); },
+           [&](const json& j) { typeError(key, "a list of numbers", j); });
 }
 
 void ConfigVisitor::field(const std::string& key, std::vector<int>& value, const char*) {
   if (mode_ == Mode::write) { known_.push_back(key); json_[key] = value; return; }
-  const json* j = find(key);
-  if (!j) return;
-  if (!j->is_array()) typeError(key, "a list of integers", *j);
-  for (const auto& e : *j) if (!e.is_number_integer()) typeError(key, "a list of integers", *j);
-  value = j->get<std::vector<int>>();
+  readList(find(key), value, [](const json& e) { return e.is_number_integer(); },
+           [&](const json& j) { typeError(key, "a list of integers", j); });
 }
 
 void ConfigVisitor::finish() {

@@ -12,7 +12,10 @@
 #include <set>
 #include <sstream>
 
+#include "support/files.hpp"
+#include "support/gltf.hpp"
 #include "support/meshes.hpp"
+#include "support/motions.hpp"
 #include "support/run.hpp"
 #include "trj/body/amass.hpp"
 #include "trj/body/body_model.hpp"
@@ -36,11 +39,6 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
-std::string writeText(const fs::path& p, const std::string& text) {
-  std::ofstream(p, std::ios::binary) << text;
-  return p.string();
-}
-
 // Every regular file below `dir` (none if it does not exist).
 std::vector<fs::path> filesBelow(const fs::path& dir) {
   std::vector<fs::path> out;
@@ -53,7 +51,7 @@ std::vector<fs::path> filesBelow(const fs::path& dir) {
 // A built-in dataset and a model trained on it for two steps through the CLI.
 // Returns the checkpoint. `method`: trj or njf.
 std::string tinyModel(const fs::path& dir, const std::string& dataset, const std::string& method) {
-  std::string tc = writeText(dir / ("train-" + method + ".json"), R"({"data": {"dataset": ")" + dataset + R"("},
+  std::string tc = writeTextFile(dir / ("train-" + method + ".json"), R"({"data": {"dataset": ")" + dataset + R"("},
       "model": {"method": ")" + method + R"(", "posing_hidden": [32], "residual_hidden": [16], "window": 8,
                 "features": {"face_mlp": [16], "face_out": 8, "wks_eigenpairs": 12, "wks_energies": 8}},
       "max_steps": 2, "wks_cache": false})");
@@ -64,7 +62,7 @@ std::string tinyModel(const fs::path& dir, const std::string& dataset, const std
 }
 
 std::string tinyDatasetCli(const fs::path& dir, int testSubjects, const std::string& categories) {
-  std::string ds = writeText(dir / "ds.json", R"({"builtin": {"faces": 500, "train_subjects": 1, "test_subjects": )" +
+  std::string ds = writeTextFile(dir / "ds.json", R"({"builtin": {"faces": 500, "train_subjects": 1, "test_subjects": )" +
                                                   std::to_string(testSubjects) + R"(, "categories": )" + categories +
                                                   R"(, "frames": 16}})");
   fs::path data = dir / "data";
@@ -406,8 +404,8 @@ TEST_F(CliRetarget, MalformedTargetsGiveOneLineExit2AndNoOutput) {
   allDegenerate.F.resize(2, 3);
   allDegenerate.F << 0, 1, 2, 3, 3, 0;  // collinear; repeated index
   writeObj((dir / "degenerate_only.obj").string(), allDegenerate);
-  writeText(dir / "empty.obj", "");
-  writeText(dir / "nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
+  writeTextFile(dir / "empty.obj", "");
+  writeTextFile(dir / "nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
   Mesh flat = grid(3);  // in the XZ plane: no height in Y
   flat.V.col(2) = flat.V.col(1);
   flat.V.col(1).setZero();
@@ -449,16 +447,7 @@ TEST_F(CliRetarget, EveryMotionSourceRetargets) {
 
   // AMASS: a procedural walk at 60 fps on SMPL-H, Z up, as AMASS stores it.
   // Resampled to the training rate (30 fps): 31 frames over 0.5 s -> 16 frames.
-  ProceduralMotionOptions po;
-  po.frames = 31;
-  po.fps = 60;
-  Motion walk = makeProceduralMotion("walk", po);
-  Motion amass = walk;
-  amass.skeleton = smplhSkeleton();
-  amass.poses = mapPoses(walk.poses, walk.skeleton, smplhSkeleton());
-  amass.betas = Eigen::VectorXd::Zero(16);
-  amass = yUpToZUp(amass, proceduralReferenceBody().joints.row(0).transpose());
-  saveAmass(amass, (dir / "clip_poses.npz").string());
+  saveAmass(amassWalk(31, 60), (dir / "clip_poses.npz").string());
   r = retarget("--motion " + (dir / "clip_poses.npz").string() + " --mesh " + mesh + " --out " + (dir / "amass").string());
   ASSERT_EQ(r.exitCode, 0) << r.err;
   checkOutputs(dir / "amass" / "body", m, 16, "");
@@ -482,7 +471,7 @@ TEST_F(CliRetarget, BadMotionsGiveOneLineAndExit2) {
   writeBvh((dir / "walk.bvh").string(), cmuLikeClip());
   RunResult r;
   // A joint map the clip does not fit names the map.
-  std::string badMap = writeText(dir / "bad_map.json", R"({"scale": 0.05, "up": "y", "joints": {"pelvis": "Pelvis"}})");
+  std::string badMap = writeTextFile(dir / "bad_map.json", R"({"scale": 0.05, "up": "y", "joints": {"pelvis": "Pelvis"}})");
   r = retarget("--motion " + (dir / "walk.bvh").string() + " --joint-map " + badMap + " --mesh " + mesh + " --out " +
                (dir / "bvh-bad").string());
   EXPECT_EQ(r.exitCode, 2) << r.err;

@@ -1,0 +1,16 @@
+// Files that tests write for the code under test to read.
+#pragma once
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace trj::test {
+
+/// Writes `text` to `path` byte for byte (replacing the file) and returns the path.
+inline std::string writeTextFile(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+  return path.string();
+}
+
+}  // namespace trj::test
