@@ -13,6 +13,7 @@
 
 #include "trj/body/bvh_to_smpl.hpp"
 #include "trj/body/forward_kinematics.hpp"
+#include "trj/body/procedural_motion.hpp"
 #include "trj/body/rotation.hpp"
 #include "trj/body/skeleton.hpp"
 #include "trj/core/atomic_file.hpp"
@@ -40,33 +41,12 @@ const fs::path& tempDir() {
   return dir.path;
 }
 
-/// A hand-written SMPL-like T-pose (metres, Y up, floor at y = 0, facing +Z).
+/// An SMPL-like T-pose (metres, Y up, floor at y = 0, facing +Z): the procedural
+/// motions' reference body, stood on the floor.
 RowMatrixXd smplTPose() {
-  RowMatrixXd J(24, 3);
-  J << 0.000, 0.930, 0.025,    // pelvis
-      0.070, 0.840, 0.020,     // left_hip
-      -0.070, 0.840, 0.020,    // right_hip
-      0.000, 1.045, 0.000,     // spine1
-      0.105, 0.475, 0.015,     // left_knee
-      -0.105, 0.475, 0.015,    // right_knee
-      0.005, 1.180, 0.010,     // spine2
-      0.090, 0.070, -0.025,    // left_ankle
-      -0.090, 0.070, -0.025,   // right_ankle
-      0.000, 1.235, 0.035,     // spine3
-      0.120, 0.015, 0.095,     // left_foot
-      -0.120, 0.015, 0.095,    // right_foot
-      0.000, 1.445, -0.015,    // neck
-      0.075, 1.345, -0.010,    // left_collar
-      -0.075, 1.345, -0.010,   // right_collar
-      0.005, 1.530, 0.050,     // head
-      0.165, 1.385, -0.015,    // left_shoulder
-      -0.165, 1.385, -0.015,   // right_shoulder
-      0.420, 1.370, -0.030,    // left_elbow
-      -0.420, 1.370, -0.030,   // right_elbow
-      0.680, 1.375, -0.035,    // left_wrist
-      -0.680, 1.375, -0.035,   // right_wrist
-      0.760, 1.365, -0.045,    // left_hand
-      -0.760, 1.365, -0.045;   // right_hand
+  const ProceduralReferenceBody& body = proceduralReferenceBody();
+  RowMatrixXd J = body.joints;
+  J.col(1).array() -= body.ground_y;
   return J;
 }
 

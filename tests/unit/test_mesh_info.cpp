@@ -8,26 +8,28 @@
 using namespace trj;
 using namespace trj::test;
 
+namespace {
+
+/// Every key of `expected` has that value in the report's JSON (trj mesh-info --json).
+void expectReport(const MeshReport& r, const nlohmann::json& expected) {
+  const nlohmann::json got = toJson(r);
+  for (const auto& [key, value] : expected.items()) EXPECT_EQ(got.at(key), value) << key;
+}
+
+}  // namespace
+
 TEST(MeshInfo, ClosedSphere) {
   MeshReport r = inspectMesh(icosphere(2));
-  EXPECT_EQ(r.vertices, 162);
-  EXPECT_EQ(r.faces, 320);
-  EXPECT_EQ(r.components, 1);
-  EXPECT_TRUE(r.closed());
-  EXPECT_TRUE(r.manifold());
+  expectReport(r, {{"vertices", 162}, {"faces", 320}, {"components", 1}, {"closed", true}, {"manifold", true},
+                   {"euler_characteristic", 2}, {"inconsistently_oriented_edges", 0}});
   EXPECT_TRUE(r.clean());
-  EXPECT_EQ(r.eulerCharacteristic, 2);
-  EXPECT_EQ(r.inconsistentEdges, 0);
   EXPECT_GT(r.signedVolume, 0);
   EXPECT_NEAR(r.height, 2.0, 1e-12);
 }
 
 TEST(MeshInfo, GridHasOneBoundaryLoop) {
-  MeshReport r = inspectMesh(grid(4));
-  EXPECT_EQ(r.boundaryLoops, 1);
-  EXPECT_EQ(r.boundaryEdges, 16);
-  EXPECT_EQ(r.eulerCharacteristic, 1);
-  EXPECT_FALSE(r.closed());
+  expectReport(inspectMesh(grid(4)),
+               {{"boundary_loops", 1}, {"boundary_edges", 16}, {"euler_characteristic", 1}, {"closed", false}});
 }
 
 TEST(MeshInfo, CountsEveryDefect) {
@@ -42,11 +44,8 @@ TEST(MeshInfo, CountsEveryDefect) {
   m.F.row(nf + 1) << 0, 0, 1;                // degenerate (repeated index)
   m.F.row(nf + 2) << m.F(0, 2), m.F(0, 1), m.F(0, 0);               // flipped copy: duplicate + inconsistent + non-manifold edge
   MeshReport r = inspectMesh(m);
-  EXPECT_EQ(r.components, 2);
-  EXPECT_EQ(r.unreferencedVertices, 3);
-  EXPECT_EQ(r.nonFiniteVertices, 1);
-  EXPECT_EQ(r.duplicateFaces, 2);
-  EXPECT_EQ(r.degenerateFaces, 1);
+  expectReport(r, {{"components", 2}, {"unreferenced_vertices", 3}, {"non_finite_vertices", 1}, {"duplicate_faces", 2},
+                   {"degenerate_faces", 1}});
   EXPECT_GT(r.nonManifoldEdges, 0);
   EXPECT_FALSE(r.clean());
 }
@@ -57,10 +56,7 @@ TEST(MeshInfo, BowTieVertex) {
   m.V << 0, 0, 0, 1, 0, 0, 1, 1, 0, -1, 0, 0, -1, -1, 0;
   m.F.resize(2, 3);
   m.F << 0, 1, 2, 0, 3, 4;
-  MeshReport r = inspectMesh(m);
-  EXPECT_EQ(r.nonManifoldVertices, 1);
-  EXPECT_EQ(r.nonManifoldEdges, 0);
-  EXPECT_EQ(r.components, 1);
+  expectReport(inspectMesh(m), {{"non_manifold_vertices", 1}, {"non_manifold_edges", 0}, {"components", 1}});
 }
 
 TEST(MeshInfo, InconsistentOrientationIsReported) {

@@ -502,6 +502,15 @@ RowMatrix designJoints(const Eigen::VectorXd& p, const Frame& frame) {
 
 RowMatrix cageWeights(const HumanoidCage& cage) {
   using W = std::vector<std::pair<int, double>>;
+  // The joints each limb ring moves with, rings 1 to 10 from the body outwards.
+  static_assert(kLegRings == 10 && kArmRings == 10, "the tables below list 10 rings a limb");
+  const W legRings[kLegRings] = {
+      {{kHip, 0.9}, {kPelvis, 0.1}}, {{kHip, 1}}, {{kHip, 1}}, {{kHip, 0.5}, {kKnee, 0.5}}, {{kKnee, 1}},
+      {{kKnee, 1}}, {{kKnee, 1}}, {{kKnee, 1}}, {{kKnee, 0.5}, {kAnkle, 0.5}}, {{kAnkle, 1}}};
+  const W armRings[kArmRings] = {
+      {{kCollar, 0.3}, {kShoulder, 0.7}}, {{kShoulder, 1}}, {{kShoulder, 1}}, {{kShoulder, 0.5}, {kElbow, 0.5}},
+      {{kElbow, 1}}, {{kElbow, 1}}, {{kElbow, 0.5}, {kWrist, 0.5}}, {{kWrist, 1}}, {{kWrist, 0.5}, {kHand, 0.5}},
+      {{kHand, 1}}};
   RowMatrix M = RowMatrix::Zero(cage.numVertices(), kJoints);
   for (int v = 0; v < cage.numVertices(); ++v) {
     const CageTag& t = cage.tags[size_t(v)];
@@ -527,29 +536,12 @@ RowMatrix cageWeights(const HumanoidCage& cage) {
         break;
       }
       case Part::leg:
-        switch (t.ring) {
-          case 1: w = {{kHip, 0.9}, {kPelvis, 0.1}}; break;
-          case 2: case 3: w = {{kHip, 1}}; break;
-          case 4: w = {{kHip, 0.5}, {kKnee, 0.5}}; break;
-          case 9: w = {{kKnee, 0.5}, {kAnkle, 0.5}}; break;
-          case 10: w = {{kAnkle, 1}}; break;
-          default: w = {{kKnee, 1}};
-        }
+      case Part::arm:
+        TRJ_ASSERT(t.ring >= 1 && t.ring <= kLegRings, "limb rings are 1 to 10");
+        w = (t.part == Part::leg ? legRings : armRings)[t.ring - 1];
         break;
       case Part::foot:
         w = t.ring == 1 ? W{{kAnkle, 1}} : t.ring == 2 ? W{{kAnkle, 0.5}, {kFoot, 0.5}} : W{{kFoot, 1}};
-        break;
-      case Part::arm:
-        switch (t.ring) {
-          case 1: w = {{kCollar, 0.3}, {kShoulder, 0.7}}; break;
-          case 2: case 3: w = {{kShoulder, 1}}; break;
-          case 4: w = {{kShoulder, 0.5}, {kElbow, 0.5}}; break;
-          case 5: case 6: w = {{kElbow, 1}}; break;
-          case 7: w = {{kElbow, 0.5}, {kWrist, 0.5}}; break;
-          case 8: w = {{kWrist, 1}}; break;
-          case 9: w = {{kWrist, 0.5}, {kHand, 0.5}}; break;
-          default: w = {{kHand, 1}};
-        }
         break;
       case Part::head:
         w = t.ring == 1 ? W{{kNeck, 1}} : t.ring == 2 ? W{{kNeck, 0.4}, {kHead, 0.6}} : W{{kHead, 1}};

@@ -149,55 +149,31 @@ struct GaitParams {
   double arm_fwd, arm_swing, elbow, elbow_swing, lean;
 };
 
-GaitParams walkParams(const Style& s) {
+/// A walk's or a run's parameters for one style, the two side by side (walk : run).
+GaitParams gaitParams(bool running, const Style& s) {
+  const auto pick = [running](double walk, double run) { return running ? run : walk; };
   GaitParams g;
-  g.f = 0.9 * s.speed;
-  g.beta = 0.6;
-  g.step = 0.55 * s.amp;
-  g.under = 0.42;  // heel rise lets the back foot trail further than the front one leads
-  g.bob = 0.018 * s.bounce;
-  g.bob_phase = 0.3;  // mid-stance
-  g.lift = 0.09;
+  g.f = pick(0.9, 1.5) * s.speed;
+  g.beta = pick(0.6, 0.38);
+  g.step = pick(0.55, 0.8) * s.amp;
+  g.under = pick(0.42, 0.45);  // walk: heel rise lets the back foot trail further than the front one leads
+  g.bob = pick(0.018, 0.035) * s.bounce;
+  g.bob_phase = pick(0.3, 0.44);  // mid-stance : mid-flight
+  g.lift = running ? 0.25 * s.knee : 0.09;
   g.lift_peak = 0.4;
-  g.heel_rise = 0.2;
-  g.push = 0.55;
-  g.strike = 0.25;
-  g.base_pitch = 0.0;
-  g.swing_ankle = 0.0;
-  g.tilt = 0.05;
-  g.yaw = 0.07 * s.amp;
-  g.roll = 0.03;
-  g.arm_fwd = 0.05;
-  g.arm_swing = 0.32 * s.arm;
-  g.elbow = s.elbow;
-  g.elbow_swing = 0.25 * s.arm;
-  g.lean = s.lean;
-  return g;
-}
-
-GaitParams runParams(const Style& s) {
-  GaitParams g;
-  g.f = 1.5 * s.speed;
-  g.beta = 0.38;
-  g.step = 0.8 * s.amp;
-  g.under = 0.45;
-  g.bob = 0.035 * s.bounce;
-  g.bob_phase = 0.44;  // mid-flight
-  g.lift = 0.25 * s.knee;
-  g.lift_peak = 0.4;
-  g.heel_rise = 0.15;
-  g.push = 0.7;
-  g.strike = 0.0;
-  g.base_pitch = 0.2;  // mid- and forefoot running
-  g.swing_ankle = 0.25;
-  g.tilt = 0.12;
-  g.yaw = 0.12 * s.amp;
-  g.roll = 0.04;
-  g.arm_fwd = 0.15;
-  g.arm_swing = 0.55 * s.arm;
-  g.elbow = 1.3 + 0.3 * s.elbow;
-  g.elbow_swing = 0.3;
-  g.lean = 0.08 + s.lean;
+  g.heel_rise = pick(0.2, 0.15);
+  g.push = pick(0.55, 0.7);
+  g.strike = pick(0.25, 0.0);
+  g.base_pitch = pick(0.0, 0.2);  // run: mid- and forefoot running
+  g.swing_ankle = pick(0.0, 0.25);
+  g.tilt = pick(0.05, 0.12);
+  g.yaw = pick(0.07, 0.12) * s.amp;
+  g.roll = pick(0.03, 0.04);
+  g.arm_fwd = pick(0.05, 0.15);
+  g.arm_swing = pick(0.32, 0.55) * s.arm;
+  g.elbow = running ? 1.3 + 0.3 * s.elbow : s.elbow;
+  g.elbow_swing = running ? 0.3 : 0.25 * s.arm;
+  g.lean = running ? 0.08 + s.lean : s.lean;
   return g;
 }
 
@@ -396,10 +372,10 @@ PoseFrame gait(double t, const Style& s, const GaitParams& g) {
   return p;
 }
 
-PoseFrame walk(double t, const Style& s) { return gait(t, s, walkParams(s)); }
-PoseFrame run(double t, const Style& s) { return gait(t, s, runParams(s)); }
-void prepareWalk(Style& s) { s.height = gaitHeight(s, walkParams(s)); }
-void prepareRun(Style& s) { s.height = gaitHeight(s, runParams(s)); }
+PoseFrame walk(double t, const Style& s) { return gait(t, s, gaitParams(false, s)); }
+PoseFrame run(double t, const Style& s) { return gait(t, s, gaitParams(true, s)); }
+void prepareWalk(Style& s) { s.height = gaitHeight(s, gaitParams(false, s)); }
+void prepareRun(Style& s) { s.height = gaitHeight(s, gaitParams(true, s)); }
 
 PoseFrame jump(double t, const Style& s) {
   PoseFrame p;
