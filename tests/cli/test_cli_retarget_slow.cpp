@@ -544,6 +544,18 @@ TEST(CliEval, TablesAndContactSheetsForTwoMethods) {
   }
   for (const auto& f : filesBelow(out)) EXPECT_EQ(f.filename().string().find(".tmp"), std::string::npos) << f;
 
+  // The ablation rows: TRJ without its residual, and with beta' predicted from the
+  // mesh as a user's mesh gets it; NJF(M_t) reads no betas and gets neither.
+  r = runTrj("-q --threads 1 eval --dataset " + data + " --checkpoint " + trjCk + " --checkpoint " + njfCk +
+                 " --set preview=false --set posing_only=true --set predicted_betas=true --out " + (dir / "ablations").string(),
+             300);
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const std::string ablations = slurp(dir / "ablations" / "metrics.csv");
+  for (std::string row : {"\nTRJ (J^P only),all,", "\nTRJ (predicted betas),all,", "\nNJF(M_t),all,"})
+    EXPECT_NE(ablations.find(row), std::string::npos) << row << "\n" << ablations;
+  EXPECT_EQ(ablations.find("NJF(M_t) (predicted betas)"), std::string::npos) << ablations;
+  EXPECT_EQ(ablations.find("NJF(M_t) (J^P only)"), std::string::npos) << ablations;
+
   // A split with no sequences, and a checkpoint that does not exist: one line, exit 2.
   r = runTrj("-q --threads 1 eval --dataset " + data + " --checkpoint " + trjCk + " --set split=validation --out " +
              (dir / "eval2").string());

@@ -54,6 +54,39 @@ TEST(Experiment, TrainsSourcesFirstWritesTheTableAndSkipsWhatIsDone) {
   EXPECT_TRUE(contains(second.skipped, "train njf"));
   EXPECT_EQ(second.eval.markdown, first.eval.markdown);
 
+  // Runs finished by an older trj, whose configs lack a key added since (it takes its
+  // default), are still done: a new switch, off by default, retrains nothing.
+  // (TRJ's marker holds NJF's, its warm start's, as that trj wrote it.)
+  nlohmann::json olderNjf;
+  for (std::string run : {"njf", "trj"}) {
+    const fs::path marker = dir / "out" / run / "done.json";
+    std::ifstream in(marker);
+    nlohmann::json j = nlohmann::json::parse(in);
+    in.close();
+    ASSERT_TRUE(j["settings"]["config"].erase("bptt_windows")) << run;
+    ASSERT_TRUE(j["settings"]["config"]["model"]["attention"].erase("first_window")) << run;
+    if (run == "njf") olderNjf = j;
+    else j["settings"]["init_from"] = olderNjf;
+    writeJson(marker, j);
+  }
+  ExperimentResult older = runExperiment(c, "test", false);
+  EXPECT_TRUE(contains(older.skipped, "train trj"));
+  EXPECT_TRUE(contains(older.skipped, "train njf"));
+
+  // A run started from a checkpoint its config names is stale when that file changes.
+  fs::copy_file(dir / "out" / "njf" / "checkpoints" / "best.pt", dir / "source.pt");
+  nlohmann::json ft = test::tinyTrainJson("njf", 3, 16);
+  ft["init_from"] = (dir / "source.pt").string();
+  writeJson(dir / "ft.json", ft);
+  ExperimentConfig fine = c;
+  fine.out = (dir / "out-ft").string();
+  fine.train_configs = {(dir / "ft.json").string()};
+  fine.warm_start.clear();
+  EXPECT_FALSE(contains(runExperiment(fine, "test", false).skipped, "train ft"));
+  EXPECT_TRUE(contains(runExperiment(fine, "test", false).skipped, "train ft"));
+  fs::copy_file(dir / "out" / "trj" / "checkpoints" / "best.pt", dir / "source.pt", fs::copy_options::overwrite_existing);
+  EXPECT_FALSE(contains(runExperiment(fine, "test", false).skipped, "train ft"));
+
   // NJF's config changes: NJF trains again, and so does TRJ, which starts from it.
   writeJson(dir / "njf.json", test::tinyTrainJson("njf", 4, 16));
   ExperimentResult third = runExperiment(c, "test", false);

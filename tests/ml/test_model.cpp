@@ -180,3 +180,74 @@ TEST(Model, RestAnchorGivesTheRestJacobiansAtTheRestPose) {
   TrjModel plain(f.config, 6);
   EXPECT_GT((posing(plain)[0] - f.features.J0).abs().max().item<double>(), 1e-4);
 }
+
+// ---- the residual's switches (docs/method.md section 4) -----------------------
+
+namespace {
+/// Two windows of a TRJ model built from `config` and seed 7: (J^R of the first, of
+/// the second).
+std::pair<torch::Tensor, torch::Tensor> twoWindows(const ModelConfig& config, const MeshFeatures& features,
+                                                   const torch::Tensor& poses, const torch::Tensor& betas) {
+  torch::manual_seed(7);
+  TrjModel model(config, 6);
+  model->eval();  // no dropout: the rows differ by the switch alone
+  SequenceState s = model->startSequence(features);
+  torch::Tensor a = model->forwardWindow(features, poses, betas, 0.1, s).residual;
+  torch::Tensor b = model->forwardWindow(features, poses, betas, 0.1, s).residual;
+  return {a, b};
+}
+}  // namespace
+
+TEST(Model, FirstWindowAndTokenScaleChangeOnlyWhatTheyRead) {
+  Fixture f(Method::trj);
+  f.config.residual_init_gain = 1.0;  // a residual large enough to tell apart
+  torch::manual_seed(8);
+  torch::Tensor poses = torch::randn({8, 6}), betas = torch::randn({16});
+  auto [a, b] = twoWindows(f.config, f.features, poses, betas);
+  ModelConfig zeros = f.config;
+  zeros.attention.first_window = "zeros";
+  auto [za, zb] = twoWindows(zeros, f.features, poses, betas);
+  EXPECT_GT((za - a).abs().max().item<double>(), 1e-4) << "the first window reads zeros instead of J0";
+  ModelConfig scaled = f.config;
+  scaled.attention.residual_token_scale = 100;
+  auto [sa, sb] = twoWindows(scaled, f.features, poses, betas);
+  // (Equal up to rounding: two identical runs in one process may differ in the last
+  // bit, as allocations land at other alignments.)
+  EXPECT_TRUE(torch::allclose(sa, a, 0, 1e-6)) << "the first window reads no residual tokens";
+  EXPECT_GT((sb - b).abs().max().item<double>(), 1e-4) << "the second reads J^R scaled";
+}
+
+TEST(Model, ResidualFrameInputsReachFR) {
+  const ModelConfig paper = smallConfig(Method::trj);
+  const int64_t base = 3 * paper.jac_out + paper.beta_out + (1 + 2 * paper.time_frequencies);
+  for (std::string input : {"none", "pose", "posing"}) {
+    Fixture f(Method::trj);
+    f.config.residual_frame_input = input;
+    f.config.residual_init_gain = 1.0;
+    torch::manual_seed(9);
+    TrjModel model(f.config, 6);
+    SequenceState s = model->startSequence(f.features);
+    torch::Tensor poses = torch::randn({8, 6}), betas = torch::randn({16});
+    WindowOutput o = model->forwardWindow(f.features, poses, betas, 0.1, s);
+    EXPECT_EQ(o.residual.sizes(), (std::vector<int64_t>{8, f.mesh.numFaces(), 9})) << input;
+    // f_R's first layer reads t and, with the switch, the frame's pose (6 values) or
+    // its J^P through JacFC (jac_out values); those columns get a gradient.
+    const int64_t extra = input == "pose" ? 6 : input == "posing" ? f.config.jac_out : 0;
+    torch::Tensor w;
+    for (const auto& p : model->named_parameters())
+      if (p.key() == "residual.linear0.weight") w = p.value();
+    ASSERT_TRUE(w.defined()) << input;
+    ASSERT_EQ(w.size(1), base + extra) << input;
+    o.residual.pow(2).sum().backward();
+    if (extra > 0) EXPECT_GT(w.grad().narrow(1, base, extra).abs().sum().item<double>(), 0.0) << input;
+    // With no graph (inference, chunked by frames: 5,120 faces make 6 frames a chunk
+    // of the 8) the values are the same.
+    MeshFeatures big = buildMeshFeatures(icosphere(4), f.config, /*useCache=*/false);
+    model->eval();
+    SequenceState s1 = model->startSequence(big), s2 = model->startSequence(big);
+    torch::Tensor x = model->forwardWindow(big, poses, betas, 0.1, s1).residual;
+    torch::NoGradGuard ng;
+    torch::Tensor y = model->forwardWindow(big, poses, betas, 0.1, s2).residual;
+    EXPECT_TRUE(torch::allclose(x, y, 1e-5, 1e-6)) << input;
+  }
+}

@@ -45,6 +45,27 @@ std::vector<torch::Tensor> parameters(const std::string& checkpoint) {
   for (const auto& p : c.model->parameters()) out.push_back(p.detach().clone());
   return out;
 }
+// Every parameter of the latest checkpoints of runs a and b is equal, bit for bit.
+void expectSameParameters(const std::filesystem::path& a, const std::filesystem::path& b, const std::string& what) {
+  auto x = parameters((a / "checkpoints" / "latest.pt").string());
+  auto y = parameters((b / "checkpoints" / "latest.pt").string());
+  ASSERT_EQ(x.size(), y.size()) << what;
+  for (size_t i = 0; i < x.size(); ++i) EXPECT_TRUE(torch::equal(x[i], y[i])) << what << ", parameter " << i;
+}
+// Trains `c` straight through in dir/straight, and in dir/resumed stopped after
+// `stopAt` steps and resumed; expects the same parameters. Returns the resumed run.
+TrainResult expectResumeMatchesStraight(const TrainConfig& c, int64_t stopAt, const std::filesystem::path& dir) {
+  train(c, quiet((dir / "straight").string()));
+  TrainConfig first = c;
+  first.max_steps = stopAt;
+  train(first, quiet((dir / "resumed").string()));
+  TrainOptions again = quiet((dir / "resumed").string());
+  again.resume = true;
+  again.overwrite = false;
+  TrainResult r = train(c, again);
+  expectSameParameters(dir / "straight", dir / "resumed", "resumed after " + std::to_string(stopAt) + " steps");
+  return r;
+}
 }  // namespace
 
 // Tests run with one thread: ctest runs test processes side by side, and
@@ -75,24 +96,40 @@ TEST(Train, ResumedRunEndsWithTheSameParameters) {
   std::string data = tinyDataset((dir / "data").string(), {"walk", "jump"}, 40, 1);
   TrainConfig c = smallTrainConfig(data);
   c.max_steps = 9;  // 3 windows per sequence: stops mid-epoch, mid-sequence at step 4
-  train(c, quiet((dir / "straight").string()));
-  TrainConfig first = c;
-  first.max_steps = 4;
-  train(first, quiet((dir / "resumed").string()));
-  TrainOptions again = quiet((dir / "resumed").string());
-  again.resume = true;
-  again.overwrite = false;
-  TrainResult r = train(c, again);
-  EXPECT_EQ(r.steps, 9);
-  auto a = parameters((dir / "straight" / "checkpoints" / "latest.pt").string());
-  auto b = parameters((dir / "resumed" / "checkpoints" / "latest.pt").string());
-  ASSERT_EQ(a.size(), b.size());
-  for (size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::equal(a[i], b[i])) << "parameter " << i;
+  EXPECT_EQ(expectResumeMatchesStraight(c, 4, dir).steps, 9);
   // The metrics log has each step once.
   std::ifstream in(dir / "resumed" / "metrics.jsonl");
   int lines = 0;
   for (std::string l; std::getline(in, l);) ++lines;
   EXPECT_EQ(lines, 9);
+}
+
+// Deterministic training: the same config and seed give the same parameters, bit for
+// bit, at a given thread count. What makes it so: every random draw (initialisation,
+// window order, dropout) comes from generators seeded by the config's seed, and
+// LibTorch's CPU kernels split work by the thread count alone, so a reduction adds in
+// the same order on every run. A different thread count may round differently, which
+// is why the shipped models name the thread count they were trained with.
+TEST(Train, SameConfigSeedAndThreadsGiveTheSameParameters) {
+  auto dir = tempDir("train-determinism");
+  std::string data = tinyDataset((dir / "data").string(), {"walk", "jump"}, 40, 1);
+  TrainConfig c = smallTrainConfig(data);
+  c.max_steps = 6;
+  for (int threads : {1, 2}) {
+    setThreadCount(threads);
+    const std::string n = std::to_string(threads);
+    train(c, quiet((dir / ("a" + n)).string()));
+    train(c, quiet((dir / ("b" + n)).string()));
+    expectSameParameters(dir / ("a" + n), dir / ("b" + n), n + " threads");
+  }
+  setThreadCount(1);
+  // A different seed gives a different model.
+  TrainConfig other = c;
+  other.seed = c.seed + 1;
+  train(other, quiet((dir / "seed").string()));
+  auto a = parameters((dir / "a1" / "checkpoints" / "latest.pt").string());
+  auto s = parameters((dir / "seed" / "checkpoints" / "latest.pt").string());
+  EXPECT_FALSE(torch::equal(a[0], s[0]));
 }
 
 TEST(Train, EveryMethodTrainsAndTheLossGoesDown) {
@@ -216,5 +253,117 @@ TEST(Train, WarmStartAndFreezeRefuseWhatCannotApply) {
     ADD_FAILURE() << "a missing warm-start checkpoint was accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("missing.pt"), std::string::npos) << e.what();
+  }
+  // rotation_6d and global_rotation_6d have the same size: the representation itself
+  // must agree, or the posing network would read every pose wrong.
+  TrainConfig local = smallTrainConfig(data);
+  local.model.pose = "rotation_6d";
+  local.max_steps = 1;
+  train(local, quiet((dir / "local").string()));
+  c.init_from = (dir / "local" / "checkpoints" / "latest.pt").string();
+  c.model.pose = "global_rotation_6d";
+  try {
+    train(c, quiet((dir / "c").string()));
+    ADD_FAILURE() << "a warm start across pose representations was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("model.pose"), std::string::npos) << e.what();
+  }
+}
+
+// ---- the training switches of the residual study -------------------------------
+
+TEST(Train, BpttStepsOncePerKWindowsAndResumesExactly) {
+  setThreadCount(1);
+  auto dir = tempDir("train-bptt");
+  // 40 frames in windows of 16: 3 windows a sequence, two sequences.
+  std::string data = tinyDataset((dir / "data").string(), {"walk", "jump"}, 40, 1);
+  TrainConfig c = smallTrainConfig(data);
+  c.epochs = 1;
+  c.bptt_windows = 2;  // a step for windows 1-2, one for window 3: 2 a sequence
+  TrainResult r = train(c, quiet((dir / "k2").string()));
+  EXPECT_EQ(r.steps, 4);
+  c.bptt_windows = 1;
+  EXPECT_EQ(train(c, quiet((dir / "k1").string())).steps, 6);
+  c.bptt_windows = 4;  // more than a sequence has: one step a sequence
+  EXPECT_EQ(train(c, quiet((dir / "k4").string())).steps, 2);
+  // A run stopped mid-epoch and resumed ends where the straight run does.
+  c.bptt_windows = 2;
+  c.epochs = 3;
+  c.max_steps = 7;
+  EXPECT_EQ(expectResumeMatchesStraight(c, 3, dir).steps, 7);
+}
+
+TEST(Train, BetaNoiseAndDropoutChangeTrainingAndStayDeterministic) {
+  setThreadCount(1);
+  auto dir = tempDir("train-beta-noise");
+  std::string data = tinyDataset((dir / "data").string(), {"walk"}, 32, 1);
+  TrainConfig c = smallTrainConfig(data);
+  c.max_steps = 4;
+  c.model.attention.dropout = 0;  // no other random draw: the betas alone can change the run
+  train(c, quiet((dir / "plain").string()));
+  auto plain = parameters((dir / "plain" / "checkpoints" / "latest.pt").string());
+  for (std::string which : {"noise", "dropout"}) {
+    TrainConfig n = c;
+    if (which == "noise") n.beta_noise = 0.5;
+    else n.beta_dropout = 0.9;
+    train(n, quiet((dir / (which + "a")).string()));
+    train(n, quiet((dir / (which + "b")).string()));
+    expectSameParameters(dir / (which + "a"), dir / (which + "b"), which);
+    auto a = parameters((dir / (which + "a") / "checkpoints" / "latest.pt").string());
+    bool differs = false;
+    for (size_t i = 0; i < a.size(); ++i) differs = differs || !torch::equal(a[i], plain[i]);
+    EXPECT_TRUE(differs) << which << " changed nothing";
+  }
+}
+
+TEST(Train, LrScaleSlowsTheNamedParametersAndRefusesWhatCannotApply) {
+  setThreadCount(1);
+  auto dir = tempDir("train-lr-scale");
+  std::string data = tinyDataset((dir / "data").string(), {"walk"}, 32, 1);
+  TrainConfig c = smallTrainConfig(data);
+  c.max_steps = 4;
+  c.optim.schedule = "constant";
+  // Staged training: both runs start from the same checkpoint; the staged one moves
+  // f_P at a thousandth of the rate.
+  TrainConfig first = c;
+  first.max_steps = 1;
+  train(first, quiet((dir / "init").string()));
+  const std::string init = (dir / "init" / "checkpoints" / "latest.pt").string();
+  TrainConfig full = c;
+  full.init_from = init;
+  train(full, quiet((dir / "full").string()));
+  TrainConfig staged = full;
+  staged.optim.lr_scale_prefixes = {"posing", "face_mlp"};
+  staged.optim.lr_scale = 1e-3;
+  train(staged, quiet((dir / "staged").string()));
+  auto start = namedParameters(init);
+  auto fast = namedParameters((dir / "full" / "checkpoints" / "latest.pt").string());
+  auto slow = namedParameters((dir / "staged" / "checkpoints" / "latest.pt").string());
+  auto moved = [&](const std::map<std::string, torch::Tensor>& m, const std::string& name) {
+    return (m.at(name) - start.at(name)).abs().max().item<double>();
+  };
+  EXPECT_LT(moved(slow, "posing.linear0.weight"), 0.01 * moved(fast, "posing.linear0.weight"));
+  EXPECT_GT(moved(slow, "residual.linear0.weight"), 0.1 * moved(fast, "residual.linear0.weight"));
+  // A prefix that matches nothing, one that is also frozen, one that covers all.
+  for (auto [prefixes, needle] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"no_such"}, "no_such"}, {{""}, "every parameter"}}) {
+    TrainConfig bad = c;
+    bad.optim.lr_scale_prefixes = prefixes;
+    try {
+      train(bad, quiet((dir / "bad").string()));
+      ADD_FAILURE() << needle;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  }
+  TrainConfig both = c;
+  both.init_from = init;
+  both.freeze = {"posing"};
+  both.optim.lr_scale_prefixes = {"posing"};
+  try {
+    train(both, quiet((dir / "both").string()));
+    ADD_FAILURE() << "frozen and scaled";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("both frozen"), std::string::npos) << e.what();
   }
 }

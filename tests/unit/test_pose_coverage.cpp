@@ -266,9 +266,10 @@ TEST(BuiltinMotions, NamesAndErrors) {
 }
 
 TEST(PoseFeatures, Rotation6dIsZeroAtRestContinuousAndRecoversTheRotation) {
+  const std::vector<int>& tree = smplSkeleton().parents;
   RowMatrixXd poses = RowMatrixXd::Zero(1, 72);
-  EXPECT_TRUE(poseFeatures(poses, "rotation_6d").isZero());
-  EXPECT_EQ(poseFeatures(poses, "rotation_6d").cols(), 6 * 23);
+  EXPECT_TRUE(poseFeatures(poses, "rotation_6d", tree).isZero());
+  EXPECT_EQ(poseFeatures(poses, "rotation_6d", tree).cols(), 6 * 23);
   // The left arm swung forward through 90 degrees in the horizontal plane: Euler XYZ
   // features jump there (the middle angle passes 90), rotation_6d does not.
   const int n = 41;
@@ -277,7 +278,7 @@ TEST(PoseFeatures, Rotation6dIsZeroAtRestContinuousAndRecoversTheRotation) {
     Eigen::Matrix3d R = anatomy::shoulderDirRot(anatomy::kLeft, 0.0, (70 + i) * kDeg, 0.0);
     sweep.row(i).segment<3>(3 * anatomy::l_shoulder) = matrixToAxisAngle(R).transpose();
   }
-  RowMatrixXd six = poseFeatures(sweep, "rotation_6d"), euler = poseFeatures(sweep, "euler");
+  RowMatrixXd six = poseFeatures(sweep, "rotation_6d", tree), euler = poseFeatures(sweep, "euler", tree);
   double maxSix = 0, maxEuler = 0;
   for (int i = 1; i < n; ++i) {
     maxSix = std::max(maxSix, (six.row(i) - six.row(i - 1)).cwiseAbs().maxCoeff());
@@ -292,7 +293,38 @@ TEST(PoseFeatures, Rotation6dIsZeroAtRestContinuousAndRecoversTheRotation) {
   Eigen::Matrix3d R;
   R << c0, c1, c0.cross(c1);
   EXPECT_LT((R - axisAngleToMatrix(sweep.row(7).segment<3>(3 * anatomy::l_shoulder).transpose())).norm(), 1e-12);
-  EXPECT_THROW(poseFeatures(poses, "quaternion"), InputError);
+  EXPECT_THROW(poseFeatures(poses, "quaternion", tree), InputError);
+  EXPECT_THROW(poseFeatures(poses, "rotation_6d", smplhSkeleton().parents), InputError) << "52 parents, 24 joints";
+}
+
+TEST(PoseFeatures, GlobalRotation6dComposesDownTheTreeAndIgnoresTheRoot) {
+  const std::vector<int>& tree = smplSkeleton().parents;
+  RowMatrixXd poses = RowMatrixXd::Zero(1, 72);
+  EXPECT_TRUE(poseFeatures(poses, "global_rotation_6d", tree).isZero());
+  // spine1 bent, the left shoulder lowered, the left elbow bent: the elbow's global
+  // rotation is spine * spine1 * spine2 * spine3 * collar * shoulder * elbow.
+  poses.row(0).segment<3>(0) = Eigen::RowVector3d(0.3, -0.2, 0.9);  // the root: ignored
+  poses.row(0).segment<3>(3 * anatomy::spine1) = Eigen::RowVector3d(0.4, 0.0, 0.1);
+  poses.row(0).segment<3>(3 * anatomy::l_shoulder) = Eigen::RowVector3d(0.0, 0.0, -1.2);
+  poses.row(0).segment<3>(3 * anatomy::l_elbow) = Eigen::RowVector3d(0.0, -2.0, 0.3);
+  RowMatrixXd global = poseFeatures(poses, "global_rotation_6d", tree);
+  RowMatrixXd local = poseFeatures(poses, "rotation_6d", tree);
+  EXPECT_EQ(global.cols(), 6 * 23);
+  Eigen::Matrix3d G = Eigen::Matrix3d::Identity();
+  for (int j = anatomy::l_elbow; j > 0; j = tree[size_t(j)])
+    G = axisAngleToMatrix(poses.row(0).segment<3>(3 * j).transpose()) * G;
+  const int k = 6 * (anatomy::l_elbow - 1);
+  EXPECT_LT((global.row(0).segment<3>(k).transpose() - (G - Eigen::Matrix3d::Identity()).col(0)).norm(), 1e-12);
+  EXPECT_LT((global.row(0).segment<3>(k + 3).transpose() - (G - Eigen::Matrix3d::Identity()).col(1)).norm(), 1e-12);
+  // The chain's first joint has no parent rotation to compose: both forms agree there,
+  // and on joints outside every moved chain (the right knee) both are zero.
+  const int s1 = 6 * (anatomy::spine1 - 1), rk = 6 * (anatomy::r_knee - 1);
+  EXPECT_LT((global.row(0).segment<6>(s1) - local.row(0).segment<6>(s1)).norm(), 1e-12);
+  EXPECT_TRUE(global.row(0).segment<6>(rk).isZero());
+  // Below a moved joint, a joint at rest still turns with its parents.
+  const int lw = 6 * (anatomy::l_wrist - 1);
+  EXPECT_LT((global.row(0).segment<6>(lw) - global.row(0).segment<6>(k)).norm(), 1e-12);
+  EXPECT_TRUE(local.row(0).segment<6>(lw).isZero());
 }
 
 // ---- datasets ------------------------------------------------------------------

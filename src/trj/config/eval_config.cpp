@@ -15,6 +15,7 @@ void EvalConfig::visit(ConfigVisitor& v) {
   v.field("preview_size", preview_size, "panel size in pixels", Range{64, 4096});
   v.field("wks_cache", wks_cache, "cache WKS on disk");
   v.field("posing_only", posing_only, "also evaluate TRJ checkpoints without their residual (J = J^P)");
+  v.field("predicted_betas", predicted_betas, "also evaluate checkpoints that read betas with the predicted beta'");
   if (v.reading()) {
     if (dataset.empty()) throw InputError(v.origin(), "key 'dataset' is required");
     if (checkpoints.empty()) throw InputError(v.origin(), "key 'checkpoints' needs at least one checkpoint");

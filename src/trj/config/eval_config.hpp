@@ -23,6 +23,11 @@ struct EvalConfig {
   /// Ablation: also run each TRJ checkpoint with its residual off (J = J^P), as
   /// an extra row "<name> (J^P only)": what the residual adds over its own posing network.
   bool posing_only = false;
+  /// Also run each checkpoint that reads betas (TRJ, VertexODE) and has a
+  /// beta-predictor with beta' predicted from the mesh instead of the body's true
+  /// betas, as an extra row "<name> (predicted betas)": what a user's mesh, which has
+  /// no betas, gets (trj retarget predicts them).
+  bool predicted_betas = false;
   void visit(ConfigVisitor& v);
 };
 

@@ -43,6 +43,8 @@ void AttentionConfig::visit(ConfigVisitor& v) {
   v.field("detach", detach, "detach the encodings (release): encoders then get no gradient");
   v.field("shared", shared, "one encoder for A^P and A^R (release)");
   v.field("residual_input", residual_input, "what A^R reads after the first window", {"residual", "full"});
+  v.field("first_window", first_window, "what A^R reads before the first window", {"rest", "zeros"});
+  v.field("residual_token_scale", residual_token_scale, "factor on J^R in A^R's tokens", positive());
 }
 
 void ModelConfig::visit(ConfigVisitor& v) {
@@ -51,7 +53,7 @@ void ModelConfig::visit(ConfigVisitor& v) {
   for (Method m : kMethods)  // the field has already refused any other name
     if (name == methodName(m)) method = m;
   v.field("window", window, "frames per window", Range{2, 1024});
-  v.field("pose", pose, "joint-angle representation", {"euler", "axis_angle", "rotation_6d"});
+  v.field("pose", pose, "joint-angle representation", {"euler", "axis_angle", "rotation_6d", "global_rotation_6d"});
   v.field("jac_hidden", jac_hidden, "JacFC hidden width", Range{1, 4096});
   v.field("jac_out", jac_out, "JacFC output width", Range{1, 4096});
   v.field("posing_hidden", posing_hidden, "posing network hidden widths");
@@ -67,6 +69,8 @@ void ModelConfig::visit(ConfigVisitor& v) {
   v.field("beta_predictor_hidden", beta_predictor_hidden, "beta-predictor widths");
   v.field("output_init_gain", output_init_gain, "xavier gain of the last layers", positive());
   v.field("residual_init_gain", residual_init_gain, "xavier gain of f_R's last layer", positive());
+  v.field("residual_frame_input", residual_frame_input, "per-frame input to f_R besides t (a departure from eq. 8)",
+          {"none", "pose", "posing"});
   v.section("features", features);
   v.section("attention", attention);
   auto checkWidths = [&](const char* key, const std::vector<int>& w) {

@@ -33,6 +33,13 @@ struct AttentionConfig {
   bool detach = false;      ///< release: true, the encoders then receive no gradient
   bool shared = false;      ///< release: true, one encoder serves both A^P and A^R
   std::string residual_input = "residual";  ///< "residual" (paper) or "full" (release: J^P + J^R)
+  /// What A^R reads before a sequence's first window: "rest" (the paper: J0, about 1
+  /// in size, where later windows give J^R, about 1e-2) or "zeros" (J^R_0, eq. 6).
+  std::string first_window = "rest";
+  /// Factor on J^R in A^R's tokens (1: the paper). J^R is about 1e-2 in size beside a
+  /// time embedding of about 0.7 the same for every face, so that the encodings can
+  /// hardly tell faces apart; a factor near 1 / |J^R| brings it to the time's scale.
+  double residual_token_scale = 1.0;
   void visit(ConfigVisitor& v);
 };
 
@@ -53,7 +60,8 @@ struct ModelConfig {
   int window = 32;             ///< frames per window
   std::string pose = "euler";  ///< joint angles fed to the networks: "euler" (paper, XYZ
                                ///< relative to the parent), "axis_angle" (release) or
-                               ///< "rotation_6d" (continuous; body/pose_features.hpp)
+                               ///< "rotation_6d" (continuous), "global_rotation_6d"
+                               ///< (relative to the root; body/pose_features.hpp)
   /// f_P predicts Delta(pose) - Delta(rest pose) instead of Delta(pose), so the rest
   /// pose gives the rest mesh's J0 exactly, whatever the body. Off in the paper and
   /// the release, and off by default: measured on the general model's data
@@ -75,6 +83,11 @@ struct ModelConfig {
   /// Xavier gain of f_R's last layer: small, so that TRJ starts as NJF(M_t) plus a
   /// small residual and the ODE grows only as far as training asks.
   double residual_init_gain = 0.01;
+  /// A per-frame input to f_R besides t, a departure from the paper's eq. 8 (whose
+  /// only per-frame input is t, so that inside a window J^R cannot follow the
+  /// motion frame by frame): "none" (the paper), "pose" (the frame's M_t, as f_P reads
+  /// it) or "posing" (the frame's J^P through JacFC).
+  std::string residual_frame_input = "none";
   FeatureConfig features;
   AttentionConfig attention;
   void visit(ConfigVisitor& v);

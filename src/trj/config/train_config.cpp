@@ -17,6 +17,8 @@ void OptimConfig::visit(ConfigVisitor& v) {
   v.field("plateau_patience", plateau_patience, "epochs without improvement before a drop", nonNegative());
   v.field("min_lr", min_lr, "lower bound of the lr", nonNegative());
   v.field("grad_clip", grad_clip, "max gradient norm (0: off)", nonNegative());
+  v.field("lr_scale_prefixes", lr_scale_prefixes, "parameter-name prefixes trained at lr_scale times the rate");
+  v.field("lr_scale", lr_scale, "rate factor for lr_scale_prefixes", positive());
 }
 
 void LossConfig::visit(ConfigVisitor& v) {
@@ -35,6 +37,9 @@ void TrainConfig::visit(ConfigVisitor& v) {
   v.field("seed", seed, "random seed", nonNegative());
   v.field("checkpoint_every", checkpoint_every, "steps between checkpoints", Range{1, 1e12});
   v.field("log_every", log_every, "steps between metrics-log lines", Range{1, 1e12});
+  v.field("bptt_windows", bptt_windows, "windows between cuts of the carried state (one step each)", Range{1, 64});
+  v.field("beta_noise", beta_noise, "std of Gaussian noise on the betas in training", nonNegative());
+  v.field("beta_dropout", beta_dropout, "probability of zeroed betas for a training window", unitInterval());
   v.field("wks_cache", wks_cache, "cache WKS on disk");
   v.field("freeze", freeze, "parameter-name prefixes kept fixed");
   v.field("init_from", init_from, "checkpoint whose matching parameters initialise the model (warm start)");

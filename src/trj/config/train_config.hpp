@@ -29,6 +29,11 @@ struct OptimConfig {
   int plateau_patience = 2;             ///< epochs without improvement (of the mean vertex loss) before the lr drops
   double min_lr = 1e-6;
   double grad_clip = 0;                 ///< max gradient norm, 0 = off
+  /// Staged training: parameters whose name starts with one of `lr_scale_prefixes`
+  /// (e.g. "posing", "face_mlp" for f_P) learn at lr_scale times the schedule's rate,
+  /// instead of being frozen. Empty: one rate for all.
+  std::vector<std::string> lr_scale_prefixes;
+  double lr_scale = 1.0;
   void visit(ConfigVisitor& v);
 };
 
@@ -49,6 +54,17 @@ struct TrainConfig {
   int64_t seed = 0;
   int64_t checkpoint_every = 200;       ///< steps between "latest" checkpoints (also at every epoch end)
   int64_t log_every = 1;                ///< steps between metrics-log lines
+  /// Truncated backpropagation through time: the state carried across windows
+  /// (J^R, A^R's tokens, VertexODE's positions) is cut every this many windows of a
+  /// sequence, and one optimizer step takes the mean loss of those windows, so
+  /// that f_R is trained for its effect on later windows (1: cut at every window,
+  /// one step a window).
+  int bptt_windows = 1;
+  /// Training only: Gaussian noise of this standard deviation added to the body's
+  /// betas each window, and the probability that a window's betas are zeroed: so
+  /// that f_R cannot key a static correction on the few training bodies' betas.
+  double beta_noise = 0;
+  double beta_dropout = 0;
   bool wks_cache = true;                ///< cache WKS on disk (io/feature_cache.hpp)
   /// Warm start: a checkpoint whose parameters initialise every parameter of this
   /// model with the same name and shape (release: TRJ's posing network and face

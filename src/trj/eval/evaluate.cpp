@@ -48,23 +48,32 @@ EvalResult evaluate(const EvalConfig& cfg, bool progress) {
   const int previewEvery = 2;
 
   // Runs: every checkpoint, and with posing_only every TRJ checkpoint once more
-  // without its residual.
-  std::vector<std::pair<size_t, bool>> runs;  // (checkpoint, residual on)
+  // without its residual, with predicted_betas every checkpoint that reads betas once
+  // more with beta' from its beta-predictor.
+  struct Run {
+    size_t checkpoint;
+    bool residual = true, predictedBetas = false;
+  };
+  std::vector<Run> runs;
   for (size_t m = 0; m < cfg.checkpoints.size(); ++m) {
-    runs.push_back({m, true});
-    if (cfg.posing_only && loadCheckpoint(cfg.checkpoints[m]).config.model.method == Method::trj) runs.push_back({m, false});
+    runs.push_back({m});
+    if (!cfg.posing_only && !cfg.predicted_betas) continue;
+    const ModelConfig mc = loadCheckpoint(cfg.checkpoints[m]).config.model;
+    if (cfg.posing_only && mc.method == Method::trj) runs.push_back({m, false, false});
+    if (cfg.predicted_betas && mc.method != Method::njf && mc.beta_predictor) runs.push_back({m, true, true});
   }
-  for (const auto& [m, residualOn] : runs) {
-    LoadedCheckpoint ck = loadCheckpoint(cfg.checkpoints[m]);
+  for (const Run& run : runs) {
+    LoadedCheckpoint ck = loadCheckpoint(cfg.checkpoints[run.checkpoint]);
     const ModelConfig& mc = ck.config.model;
-    std::string name = cfg.names.empty() ? methodDisplayName(mc.method) : cfg.names[m];
-    if (!residualOn) {
+    std::string name = cfg.names.empty() ? methodDisplayName(mc.method) : cfg.names[run.checkpoint];
+    if (!run.residual) {
       name += " (J^P only)";
       ck.model->setResidualEnabled(false);
     }
+    if (run.predictedBetas) name += " (predicted betas)";
     PreparedData data = prepareSequences(dataset, indices, mc, cfg.wks_cache, false, progress);
     if (data.poseDim != ck.poseDim)
-      throw InputError(cfg.checkpoints[m], "checkpoint expects " + std::to_string(ck.poseDim) +
+      throw InputError(cfg.checkpoints[run.checkpoint], "checkpoint expects " + std::to_string(ck.poseDim) +
                                                " pose values per frame, the dataset gives " + std::to_string(data.poseDim));
     std::map<std::string, MetricsAggregator> byCategory;
     std::map<std::string, int> sequences;
@@ -77,7 +86,12 @@ EvalResult evaluate(const EvalConfig& cfg, bool progress) {
       AnimatedMesh pred;
       pred.F = mesh.rest.F;
       pred.label = name;
-      animate(ck.model, mesh, seq.poses, seq.betas, seq.dt,
+      torch::Tensor betas = seq.betas;
+      if (run.predictedBetas) {
+        torch::NoGradGuard noGrad;
+        betas = ck.model->predictBetas(mesh);
+      }
+      animate(ck.model, mesh, seq.poses, betas, seq.dt,
               [&](int64_t t, const Vertices& X) {
                 Vertices gt = frameOf(seq.vertices, t);
                 metrics.addFrame(X, gt);

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -94,12 +95,48 @@ std::vector<std::string> trainingOrder(const std::vector<std::string>& configs,
   return order;
 }
 
-// A step is done when its marker holds the same settings.
-bool done(const fs::path& marker, const nlohmann::json& settings) {
+// A config as this version of trj writes it: one written by an older trj lacks the
+// keys added since, which take their defaults (so that a new switch, off by
+// default, does not make every finished run stale). Throws on a config this
+// version cannot read.
+template <typename Config>
+nlohmann::json normalised(const nlohmann::json& stored, const std::string& origin) {
+  return configToJson(parseConfig<Config>(stored, origin));
+}
+nlohmann::json normalisedTrainSettings(nlohmann::json stored, const std::string& origin) {
+  stored["config"] = normalised<TrainConfig>(stored.at("config"), origin);
+  stored["dataset"] = normalised<MakeDatasetConfig>(stored.at("dataset"), origin);
+  return stored;
+}
+
+// A step is done when its marker holds the same settings (after `normalise`).
+bool done(const fs::path& marker, const nlohmann::json& settings,
+          nlohmann::json (*normalise)(nlohmann::json, const std::string&)) {
   std::error_code ec;
   if (!fs::exists(marker, ec)) return false;
   try {
-    return nlohmann::json::parse(readFile(marker.string())).value("settings", nlohmann::json()) == settings;
+    const nlohmann::json stored = nlohmann::json::parse(readFile(marker.string())).value("settings", nlohmann::json());
+    return normalise(stored, marker.string()) == settings;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+// FNV-1a of a file's bytes, as 16 hex digits.
+std::string contentHash(const std::string& path) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : readFile(path)) h = (h ^ c) * 1099511628211ull;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return hex;
+}
+
+// The interrupted run in `run` was started with `config` (as this version reads it).
+bool sameRunConfig(const fs::path& run, const TrainConfig& config) {
+  const fs::path file = run / "config.json";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return false;
+  try {
+    return normalised<TrainConfig>(nlohmann::json::parse(readFile(file.string())), file.string()) == configToJson(config);
   } catch (const std::exception&) {
     return false;
   }
@@ -124,7 +161,8 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
   MakeDatasetConfig dcfg = parseConfig<MakeDatasetConfig>(dj, cfg.dataset_config);
   nlohmann::json dsettings = configToJson(dcfg);
   const fs::path dmarker = out / "data.done.json";
-  if (done(dmarker, dsettings) && fs::exists(out / "data" / "manifest.json", ec)) {
+  if (done(dmarker, dsettings, [](nlohmann::json j, const std::string& o) { return normalised<MakeDatasetConfig>(j, o); }) &&
+      fs::exists(out / "data" / "manifest.json", ec)) {
     result.skipped.push_back("dataset");
     spdlog::info("dataset: done ({}), skipped", (out / "data").string());
   } else {
@@ -153,11 +191,13 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
       std::string name = stem + (group.empty() ? "" : "-" + group);
       fs::path run = out / name;
       nlohmann::json tsettings = {{"config", configToJson(tcfg)}, {"dataset", dsettings}};
-      // A warm-started run is stale when its source was trained again.
+      // A warm-started run is stale when its source was trained again, or, for a
+      // checkpoint the config names (e.g. models/general/njf.pt), when the file changed.
       if (sources.count(stem)) tsettings["init_from"] = nlohmann::json::parse(readFile(markerOf.at(sources.at(stem))));
+      else if (!tcfg.init_from.empty() && fs::exists(tcfg.init_from, ec)) tsettings["init_from_file"] = contentHash(tcfg.init_from);
       fs::path marker = run / "done.json";
       std::string checkpoint = (run / "checkpoints" / "best.pt").string();
-      if (done(marker, tsettings)) {
+      if (done(marker, tsettings, normalisedTrainSettings)) {
         result.skipped.push_back("train " + name);
         spdlog::info("train {}: done, skipped", name);
       } else {
@@ -165,9 +205,7 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
         opts.runDir = run.string();
         opts.progress = progress;
         bool stale = fs::exists(marker, ec);  // finished, but with other settings
-        opts.resume = !stale && fs::exists(run / "checkpoints" / "latest.pt", ec) &&
-                      fs::exists(run / "config.json", ec) &&
-                      nlohmann::json::parse(readFile((run / "config.json").string())) == configToJson(tcfg);
+        opts.resume = !stale && fs::exists(run / "checkpoints" / "latest.pt", ec) && sameRunConfig(run, tcfg);
         opts.overwrite = !opts.resume;
         spdlog::info("train {}: {}", name, opts.resume ? "resuming" : "starting");
         TrainResult r = train(tcfg, opts);

@@ -22,7 +22,7 @@ TrjModelImpl::TrjModelImpl(const ModelConfig& c, int64_t poseDim) : config_(c), 
     jacFC_ = register_module("jac_fc", makeJacFC(c.jac_hidden, c.jac_out));
     faceMlp_ = makeFaceMlp();
     posing_ = PosingNetwork(*this, c, faceWidth, poseDim);
-    if (c.method == Method::trj) residual_ = ResidualNetwork(*this, c);
+    if (c.method == Method::trj) residual_ = ResidualNetwork(*this, c, poseDim);
   }
   if (c.beta_predictor) {
     betaPredictor_ = BetaPredictor(*this, c, faceWidth);
@@ -51,7 +51,7 @@ WindowOutput TrjModelImpl::forwardWindow(const MeshFeatures& mesh, const torch::
     out.posing = posing_.forward(mesh, poses, jacFC_, [&] { return faceFeatures(mesh); });  // (W, F, 9)
     out.J = out.posing;
     if (config_.method == Method::trj && residualEnabled_) {
-      out.residual = residual_.forward(out.posing, mesh.J0, jacFC_, betas, dt, state.residual, state.previous);
+      out.residual = residual_.forward(out.posing, mesh.J0, jacFC_, betas, poses, dt, state.residual, state.previous);
       out.J = out.posing + out.residual;  // eq. 7
     }
     out.X = poissonSolve(out.J.view({W, mesh.numFaces(), 3, 3}), mesh.solver);  // eq. 2

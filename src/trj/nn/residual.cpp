@@ -4,26 +4,33 @@
 
 namespace trj {
 
-ResidualNetwork::ResidualNetwork(torch::nn::Module& owner, const ModelConfig& c)
-    : attention_(c.attention), timeFrequencies_(c.time_frequencies) {
+ResidualNetwork::ResidualNetwork(torch::nn::Module& owner, const ModelConfig& c, int64_t poseDim)
+    : attention_(c.attention), timeFrequencies_(c.time_frequencies), frameInput_(c.residual_frame_input) {
   encP_ = owner.register_module("encoder_p", JacobianEncoder(c.attention));
   if (!c.attention.shared) encR_ = owner.register_module("encoder_r", JacobianEncoder(c.attention));
   betaFC_ = owner.register_module("beta_fc", BetaFC(c.beta_dims, c.beta_frequencies, c.beta_hidden, c.beta_out));
   const int64_t tenc = sinusoidalWidth(1, c.time_frequencies);
-  net_ = owner.register_module("residual", Mlp(mlpWidths(3 * c.jac_out + c.beta_out + tenc, c.residual_hidden, 9),
-                                               c.residual_init_gain));
-  in_ = SplitInput(net_->first(), {c.jac_out, c.jac_out, c.jac_out, c.beta_out, tenc});
+  std::vector<int64_t> parts{c.jac_out, c.jac_out, c.jac_out, c.beta_out, tenc};
+  if (frameInput_ == "pose") parts.push_back(poseDim);
+  if (frameInput_ == "posing") parts.push_back(c.jac_out);
+  int64_t in = 0;
+  for (int64_t w : parts) in += w;
+  net_ = owner.register_module("residual", Mlp(mlpWidths(in, c.residual_hidden, 9), c.residual_init_gain));
+  in_ = SplitInput(net_->first(), parts);
 }
 
 torch::Tensor ResidualNetwork::forward(const torch::Tensor& JP, const torch::Tensor& J0, Mlp& jacFC,
-                                       const torch::Tensor& betas, double dt, torch::Tensor& residual,
-                                       torch::Tensor& previous) {
+                                       const torch::Tensor& betas, const torch::Tensor& poses, double dt,
+                                       torch::Tensor& residual, torch::Tensor& previous) {
   const int64_t W = JP.size(0), F = JP.size(1);
   // The encodings of eq. 10-11: A^P over this window's J^P, A^R over the previous
-  // window's J^R (J0 before the first window), each with its frames' times.
+  // window's J^R (before the first window J0, or zeros with first_window "zeros"),
+  // each with its frames' times.
   torch::Tensor times = torch::arange(W, torch::kFloat) * float(dt);
   torch::Tensor seqP = JP.transpose(0, 1);  // (F, W, 9)
-  torch::Tensor seqR = previous.defined() ? previous : J0.unsqueeze(1).expand({F, W, 9});
+  torch::Tensor seqR = previous.defined()                       ? previous
+                       : attention_.first_window == "zeros" ? torch::zeros({F, W, 9})
+                                                            : J0.unsqueeze(1).expand({F, W, 9});
   torch::Tensor timesR = torch::arange(seqR.size(1), torch::kFloat) * float(dt);
   JacobianEncoder& encR = attention_.shared ? encP_ : encR_;
   using chunking::chunked;
@@ -33,20 +40,34 @@ torch::Tensor ResidualNetwork::forward(const torch::Tensor& JP, const torch::Ten
   if (attention_.detach) EP = EP.detach(), ER = ER.detach();
 
   // f_R (eq. 8). Its first layer, split: the per-face-and-window part once per
-  // window, the time t per frame.
+  // window, the time t (and the optional per-frame input) per frame.
   torch::Tensor windowTerm = in_.part(0, jacFC->forward(J0)) + in_.part(1, jacFC->forward(EP)) +
                              in_.part(2, jacFC->forward(ER)) + in_.part(3, betaFC_->forward(betas)) +
                              in_.bias();  // (F, h)
-  torch::Tensor t = sinusoidalEncoding(times.unsqueeze(-1), timeFrequencies_);  // (W, enc)
-  torch::Tensor rate = chunked(in_.part(4, t), 0, chunking::framesPerChunk(F), [&](const torch::Tensor& tt) {
-    return net_->forwardFromFirst(windowTerm.unsqueeze(0) + tt.unsqueeze(1));
-  });  // (W, F, 9): dJ^R/dt at each frame
+  torch::Tensor frameTerm = in_.part(4, sinusoidalEncoding(times.unsqueeze(-1), timeFrequencies_));  // (W, h)
+  if (frameInput_ == "pose") frameTerm = frameTerm + in_.part(5, poses);
+  torch::Tensor rate;
+  if (frameInput_ == "posing") {
+    // A per-face-and-frame term: chunked by frames at inference, as the rest.
+    torch::Tensor frames = torch::arange(W, torch::kLong);
+    rate = chunked(frames, 0, chunking::framesPerChunk(F), [&](const torch::Tensor& idx) {
+      const int64_t first = idx[0].item<int64_t>(), n = idx.size(0);
+      torch::Tensor posing = in_.part(5, jacFC->forward(JP.narrow(0, first, n)));  // (n, F, h)
+      return net_->forwardFromFirst(windowTerm.unsqueeze(0) + frameTerm.narrow(0, first, n).unsqueeze(1) + posing);
+    });
+  } else {
+    rate = chunked(frameTerm, 0, chunking::framesPerChunk(F), [&](const torch::Tensor& tt) {
+      return net_->forwardFromFirst(windowTerm.unsqueeze(0) + tt.unsqueeze(1));
+    });
+  }  // (W, F, 9): dJ^R/dt at each frame
 
   // Euler (eq. 9): J^R_k = J^R_0 + dt * sum_{j<k} f_R(t_j), J^R_0 carried from the
   // previous window (zero at the sequence's start, eq. 6).
   torch::Tensor JR = residual.unsqueeze(0) + float(dt) * (torch::cumsum(rate, 0) - rate);
   residual = residual + float(dt) * rate.sum(0);
-  previous = (attention_.residual_input == "full" ? JP + JR : JR).transpose(0, 1);
+  const double scale = attention_.residual_token_scale;
+  torch::Tensor tokens = scale == 1.0 ? JR : JR * float(scale);
+  previous = (attention_.residual_input == "full" ? JP + tokens : tokens).transpose(0, 1);
   return JR;
 }
 

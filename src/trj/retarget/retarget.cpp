@@ -137,7 +137,7 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
   const int T = motion.numFrames();
   RowMatrixXd zeroed = motion.poses;
   zeroed.leftCols(3).setZero();
-  RowMatrixXd pf = poseFeatures(zeroed, mc.pose);
+  RowMatrixXd pf = poseFeatures(zeroed, mc.pose, mo.skeleton.parents);
   if (pf.cols() != ck.poseDim)
     throw InputError(cfg.motion, "motion gives " + std::to_string(pf.cols()) + " pose values per frame, the checkpoint expects " +
                                      std::to_string(ck.poseDim));

@@ -29,9 +29,12 @@ std::vector<int> epochOrder(int count, int64_t seed, int epoch) {
   return order;
 }
 
-int64_t windowsPerEpoch(const PreparedData& data, int window) {
+int64_t stepsPerEpoch(const PreparedData& data, int window, int bpttWindows) {
   int64_t n = 0;
-  for (const auto& s : data.sequences) n += (s.frames() + window - 1) / window;
+  for (const auto& s : data.sequences) {
+    const int64_t windows = (s.frames() + window - 1) / window;
+    n += (windows + bpttWindows - 1) / bpttWindows;
+  }
   return n;
 }
 

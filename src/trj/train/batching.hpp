@@ -21,8 +21,10 @@ std::vector<int> selectTrainingSequences(const Dataset& dataset, const DataConfi
 /// derived from the seed and the epoch, so resuming needs no generator state for it.
 std::vector<int> epochOrder(int count, int64_t seed, int epoch);
 
-/// Windows of `window` frames in one pass over every sequence of `data`.
-int64_t windowsPerEpoch(const PreparedData& data, int window);
+/// Optimizer steps in one pass over every sequence of `data`: a step per
+/// `bpttWindows` windows of `window` frames of a sequence, and one for its remainder
+/// (bpttWindows 1: the number of windows).
+int64_t stepsPerEpoch(const PreparedData& data, int window, int bpttWindows = 1);
 
 /// Where a run is in its data: the epoch, the sequence (a position in the epoch's
 /// order) and the window within it. Saved in checkpoints.

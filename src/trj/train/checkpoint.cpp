@@ -82,8 +82,11 @@ LoadedCheckpoint loadCheckpoint(const std::string& path,
   return c;
 }
 
-std::vector<std::string> warmStart(TrjModel& model, const std::string& path) {
+std::vector<std::string> warmStart(TrjModel& model, const std::string& path, const std::string& pose) {
   LoadedCheckpoint source = loadCheckpoint(path);
+  if (source.config.model.pose != pose)
+    throw InputError(path, "warm start: the checkpoint reads poses as '" + source.config.model.pose + "', the config as '" +
+                               pose + "' (key 'model.pose')");
   torch::NoGradGuard noGrad;
   std::vector<std::string> copied;
   auto copy = [&](const torch::OrderedDict<std::string, torch::Tensor>& from,

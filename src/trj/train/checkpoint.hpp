@@ -34,8 +34,11 @@ LoadedCheckpoint loadCheckpoint(const std::string& path,
                                 const std::function<torch::optim::Optimizer*(TrjModel&)>& makeOptimizer = {});
 
 /// Warm start: copies every parameter and buffer of the checkpoint at `path` into
-/// `model` where the name and shape match; returns the names copied. Throws
-/// InputError naming the file when it cannot be read or when nothing matches.
-std::vector<std::string> warmStart(TrjModel& model, const std::string& path);
+/// `model` where the name and shape match; returns the names copied. `pose`: the
+/// pose representation the model reads (ModelConfig::pose). Throws InputError naming
+/// the file when it cannot be read, when nothing matches, or when the checkpoint
+/// reads poses another way (rotation_6d and global_rotation_6d have the same size,
+/// so the shapes alone would not tell).
+std::vector<std::string> warmStart(TrjModel& model, const std::string& path, const std::string& pose);
 
 }  // namespace trj

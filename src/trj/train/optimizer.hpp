@@ -14,16 +14,28 @@
 
 namespace trj {
 
-/// The parameters to optimise: all but those whose name starts with a `freeze`
-/// prefix, which stop requiring gradients. Throws InputError for a prefix that
-/// matches nothing or a model left with nothing to train.
-std::vector<torch::Tensor> trainableParameters(TrjModel& model, const std::vector<std::string>& freeze);
+/// The parameters to optimise, in Adam's parameter groups: `base` at the schedule's
+/// rate and `scaled` (names starting with an optim.lr_scale_prefixes entry) at
+/// optim.lr_scale times it.
+struct TrainableParameters {
+  std::vector<torch::Tensor> base, scaled;
+};
 
-/// Adam over `parameters` with the config's lr and weight decay.
-std::unique_ptr<torch::optim::Adam> makeOptimizer(std::vector<torch::Tensor> parameters, const OptimConfig& config);
+/// All parameters but those whose name starts with a `freeze` prefix, which stop
+/// requiring gradients; those starting with a `config.lr_scale_prefixes` entry go to
+/// `scaled`. Throws InputError for a prefix that matches nothing, a parameter both
+/// frozen and scaled, or a model left with nothing at the base rate.
+TrainableParameters trainableParameters(TrjModel& model, const std::vector<std::string>& freeze,
+                                        const OptimConfig& config);
 
+/// Adam with the config's lr and weight decay: one parameter group, or two (base,
+/// then scaled) with lr_scale_prefixes.
+std::unique_ptr<torch::optim::Adam> makeOptimizer(TrainableParameters parameters, const OptimConfig& config);
+
+/// The schedule's rate: the first group's.
 double currentLr(torch::optim::Optimizer& optimizer);
-void setLr(torch::optim::Optimizer& optimizer, double lr);
+/// Sets the first group's rate to lr and any other's to lr * scale (optim.lr_scale).
+void setLr(torch::optim::Optimizer& optimizer, double lr, double scale);
 
 /// Before step `step` (0-based) of `totalSteps`: sets the cosine schedule's rate
 /// (from lr at step 0 to min_lr at the last). Other schedules: no change.

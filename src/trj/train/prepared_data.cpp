@@ -27,7 +27,7 @@ PreparedData prepareSequences(const Dataset& dataset, const std::vector<int>& in
     p.subject = s.subject;
     p.mesh = it->second;
     p.dt = 1.0 / s.fps;
-    RowMatrixXd pf = poseFeatures(s.poses, config.pose);
+    RowMatrixXd pf = poseFeatures(s.poses, config.pose, dataset.skeleton.parents);
     p.poses = torch::from_blob(pf.data(), {pf.rows(), pf.cols()}, torch::kDouble).to(torch::kFloat);
     p.betas = torch::from_blob(s.betas.data(), {s.betas.size()}, torch::kDouble).to(torch::kFloat);
     const int64_t T = s.frames(), V = s.rest.numVertices();

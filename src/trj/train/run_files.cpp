@@ -119,7 +119,14 @@ void resumeTrainingCheckpoint(const std::string& path, TrjModel& model, torch::o
   torch::serialize::InputArchive ma, oa;
   archive.read("model", ma);
   model->load(ma);
-  if (archive.try_read("optimizer", oa)) optimizer.load(oa);
+  if (archive.try_read("optimizer", oa)) {
+    try {
+      optimizer.load(oa);
+    } catch (const c10::Error&) {
+      throw InputError(path, "cannot resume: the optimizer's parameter groups differ from the checkpoint's (key "
+                             "'optim.lr_scale_prefixes' changed?)");
+    }
+  }
   const auto& m = c.meta;
   if (m.at("config") != resolved) spdlog::warn("resuming with a config that differs from the checkpoint's");
   s.cursor.epoch = m.at("epoch");
@@ -134,7 +141,7 @@ void resumeTrainingCheckpoint(const std::string& path, TrjModel& model, torch::o
   s.epochWindows = m.at("epoch_windows");
   s.elapsedBefore = m.value("elapsed", 0.0);
   s.firstEpochVertex = m.value("first_epoch_vertex", 0.0);
-  setLr(optimizer, m.at("lr").get<double>());
+  setLr(optimizer, m.at("lr").get<double>(), resolved.at("optim").value("lr_scale", 1.0));
   setRngState(c.tensors.at("rng"));
   if (c.tensors.count("state.residual")) carried.residual = c.tensors.at("state.residual");
   if (c.tensors.count("state.previous")) carried.previous = c.tensors.at("state.previous");

@@ -48,12 +48,12 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
   torch::manual_seed(uint64_t(cfg.seed));
   TrjModel model(mc, data.poseDim);
   if (!cfg.init_from.empty() && !resuming) {
-    std::vector<std::string> copied = warmStart(model, cfg.init_from);
+    std::vector<std::string> copied = warmStart(model, cfg.init_from, mc.pose);
     spdlog::info("warm start: {} tensors (of {} parameters and buffers) from {}", copied.size(),
                  model->named_parameters().size() + model->named_buffers().size(), cfg.init_from);
   }
   model->train();
-  std::unique_ptr<torch::optim::Adam> optimizer = makeOptimizer(trainableParameters(model, cfg.freeze), cfg.optim);
+  std::unique_ptr<torch::optim::Adam> optimizer = makeOptimizer(trainableParameters(model, cfg.freeze, cfg.optim), cfg.optim);
 
   // Checkpoints: a new run folder, or the state of the one resumed.
   const nlohmann::json resolved = configToJson(cfg);
@@ -74,7 +74,7 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
     saveTrainingCheckpoint(path, model, *optimizer, meta, st, st.elapsedBefore + result.seconds, carried);
   };
 
-  int64_t totalSteps = int64_t(cfg.epochs) * windowsPerEpoch(data, mc.window);
+  int64_t totalSteps = int64_t(cfg.epochs) * stepsPerEpoch(data, mc.window, cfg.bptt_windows);
   if (cfg.max_steps > 0) totalSteps = std::min(totalSteps, cfg.max_steps);
   Progress progress("train", totalSteps, "steps", opts.progress);
   progress.tick(std::min(st.step, totalSteps));
@@ -87,40 +87,74 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
   const std::string stopped = "; training stopped, the last good checkpoint is " + run.latest;
   bool stop = cfg.max_steps > 0 && st.step >= cfg.max_steps;
 
+  // The betas a training window is fed: the body's, or with beta_noise / beta_dropout
+  // perturbed (draws from the seeded generator, saved in checkpoints; none when off).
+  auto trainingBetas = [&](const torch::Tensor& betas) {
+    if (cfg.beta_dropout > 0 && torch::rand({1}).item<double>() < cfg.beta_dropout) return torch::zeros_like(betas);
+    if (cfg.beta_noise > 0) return betas + float(cfg.beta_noise) * torch::randn_like(betas);
+    return betas;
+  };
+
   while (!stop && st.cursor.epoch < cfg.epochs) {
     std::vector<int> order = epochOrder(int(data.sequences.size()), cfg.seed, st.cursor.epoch);
-    // One optimizer step per window.
+    // One optimizer step per bptt_windows windows of a sequence (default: per window),
+    // from the mean of their losses; the carried state is cut after each step.
+    torch::Tensor pending;   // the summed loss of the windows since the last step
+    WindowLoss pendingParts;  // their summed parts, detached, for the log
+    int pendingWindows = 0;
+    WindowLoss loss;
     while (st.cursor.sequence < int(order.size()) && !stop) {
       const Window w = windowAt(data, order, st.cursor, mc.window);
       if (w.startsSequence()) carried = model->startSequence(*w.mesh);
-      optimizer->zero_grad();
-      scheduleStep(*optimizer, cfg.optim, st.step, totalSteps);
+      if (pendingWindows == 0) {
+        optimizer->zero_grad();
+        scheduleStep(*optimizer, cfg.optim, st.step, totalSteps);
+      }
       WindowOutput out;
       try {
-        out = model->forwardWindow(*w.mesh, w.sequence->poses.narrow(0, w.first, w.frames), w.sequence->betas,
-                                   w.sequence->dt, carried);
+        out = model->forwardWindow(*w.mesh, w.sequence->poses.narrow(0, w.first, w.frames),
+                                   trainingBetas(w.sequence->betas), w.sequence->dt, carried);
       } catch (const RuntimeFailure& e) {  // e.g. the solve saw non-finite Jacobians
         throw RuntimeFailure("non-finite values at step " + std::to_string(st.step + 1) + " (sequence " +
                              w.sequence->name + "): " + e.what() + stopped);
       }
-      const WindowLoss loss = windowLoss(model, w, out, cfg);
-      const double lossValue = loss.total.item<double>();
-      if (!std::isfinite(lossValue))
+      loss = windowLoss(model, w, out, cfg);
+      const double windowValue = loss.total.item<double>();
+      if (!std::isfinite(windowValue))
         throw RuntimeFailure("non-finite loss at step " + std::to_string(st.step + 1) + " (sequence " + w.sequence->name +
                              ")" + stopped);
-      optimizerStep(model, *optimizer, cfg.optim, loss.total, st.step + 1, w.sequence->name, stopped);
-      carried.detach();
-      ++st.step;
+      pending = pendingWindows == 0 ? loss.total : pending + loss.total;
+      if (cfg.bptt_windows > 1) {
+        const WindowLoss part{loss.vertex.detach(), loss.jacobian.detach(), loss.beta.detach(), loss.total.detach()};
+        pendingParts = pendingWindows == 0
+                           ? part
+                           : WindowLoss{pendingParts.vertex + part.vertex, pendingParts.jacobian + part.jacobian,
+                                        pendingParts.beta + part.beta, pendingParts.total + part.total};
+      }
+      ++pendingWindows;
       advance(st.cursor, w);
       const double v = loss.vertex.item<double>();
       st.epochVertex += v;
-      st.epochTotal += lossValue;
+      st.epochTotal += windowValue;
       ++st.epochWindows;
+      if (pendingWindows < cfg.bptt_windows && !w.endsSequence()) continue;
+
+      const torch::Tensor stepLoss = pendingWindows == 1 ? pending : pending / double(pendingWindows);
+      const double lossValue = pendingWindows == 1 ? windowValue : stepLoss.item<double>();
+      if (pendingWindows > 1) {  // the log shows the step's means
+        const double n = pendingWindows;
+        loss = WindowLoss{pendingParts.vertex / n, pendingParts.jacobian / n, pendingParts.beta / n, pendingParts.total / n};
+      }
+      optimizerStep(model, *optimizer, cfg.optim, stepLoss, st.step + 1, w.sequence->name, stopped);
+      carried.detach();
+      pending = torch::Tensor();
+      pendingWindows = 0;
+      ++st.step;
       result.seconds = seconds();
       if (st.step % cfg.log_every == 0)
         metrics.write(st.step, st.cursor.epoch + 1, lossValue, loss, currentLr(*optimizer), st.elapsedBefore + result.seconds);
       char note[64];
-      std::snprintf(note, sizeof note, "vertex %.3g", v);
+      std::snprintf(note, sizeof note, "vertex %.3g", loss.vertex.item<double>());
       progress.tick(1, note);
       if (cfg.max_steps > 0 && st.step >= cfg.max_steps) stop = true;
       if (g_interrupt) stop = result.interrupted = true;
