@@ -2,11 +2,11 @@
 # Trains the general model that trj ships in models/general/ and that the main job
 # and `trj retarget` (with no --checkpoint) use: `trj experiment` with
 # configs/experiments/general.json (the dataset of configs/dataset-general.json,
-# NJF(M_t) 40,000 steps, then TRJ as that posing network plus a residual trained
-# 4,000 steps, on two threads as the shipped model was: results depend a little on
+# NJF(M_t) 30,000 steps, then TRJ as that posing network plus a residual trained
+# 3,000 steps, on two threads as the shipped model was: results depend a little on
 # the thread count), its evaluation by evaluation set on held-out bodies, then the
 # slim models (trj export-model) and their metrics copied into models/general/.
-# About 85 minutes on 2 cores.
+# About 60 minutes on 2 cores.
 # Usage: scripts/train-general.sh [--threads N]
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
