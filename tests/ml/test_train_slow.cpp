@@ -5,6 +5,7 @@
 #include <map>
 
 #include "support/datasets.hpp"
+#include "support/errors.hpp"
 #include "support/meshes.hpp"
 #include "trj/core/progress.hpp"
 #include "trj/nn/runtime.hpp"
@@ -66,6 +67,16 @@ TrainResult expectResumeMatchesStraight(const TrainConfig& c, int64_t stopAt, co
   expectSameParameters(dir / "straight", dir / "resumed", "resumed after " + std::to_string(stopAt) + " steps");
   return r;
 }
+/// A test's folder (dir), a tiny dataset in it of one subject with `frames` frames
+/// of each category, and the small config on it (c), with one thread.
+struct Tiny {
+  std::filesystem::path dir;
+  TrainConfig c;
+  Tiny(const std::string& name, const std::vector<std::string>& categories, int frames) : dir(tempDir(name)) {
+    setThreadCount(1);
+    c = smallTrainConfig(tinyDataset((dir / "data").string(), categories, frames, 1));
+  }
+};
 }  // namespace
 
 // Tests run with one thread: ctest runs test processes side by side, and
@@ -111,9 +122,7 @@ TEST(Train, ResumedRunEndsWithTheSameParameters) {
 // the same order on every run. A different thread count may round differently, which
 // is why the shipped models name the thread count they were trained with.
 TEST(Train, SameConfigSeedAndThreadsGiveTheSameParameters) {
-  auto dir = tempDir("train-determinism");
-  std::string data = tinyDataset((dir / "data").string(), {"walk", "jump"}, 40, 1);
-  TrainConfig c = smallTrainConfig(data);
+  auto [dir, c] = Tiny("train-determinism", {"walk", "jump"}, 40);
   c.max_steps = 6;
   for (int threads : {1, 2}) {
     setThreadCount(threads);
@@ -262,22 +271,15 @@ TEST(Train, WarmStartAndFreezeRefuseWhatCannotApply) {
   train(local, quiet((dir / "local").string()));
   c.init_from = (dir / "local" / "checkpoints" / "latest.pt").string();
   c.model.pose = "global_rotation_6d";
-  try {
-    train(c, quiet((dir / "c").string()));
-    ADD_FAILURE() << "a warm start across pose representations was accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("model.pose"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(inputErrorOf([&] { train(c, quiet((dir / "c").string())); }).find("model.pose"), std::string::npos)
+      << "a warm start across pose representations";
 }
 
 // ---- the training switches of the residual study -------------------------------
 
 TEST(Train, BpttStepsOncePerKWindowsAndResumesExactly) {
-  setThreadCount(1);
-  auto dir = tempDir("train-bptt");
   // 40 frames in windows of 16: 3 windows a sequence, two sequences.
-  std::string data = tinyDataset((dir / "data").string(), {"walk", "jump"}, 40, 1);
-  TrainConfig c = smallTrainConfig(data);
+  auto [dir, c] = Tiny("train-bptt", {"walk", "jump"}, 40);
   c.epochs = 1;
   c.bptt_windows = 2;  // a step for windows 1-2, one for window 3: 2 a sequence
   TrainResult r = train(c, quiet((dir / "k2").string()));
@@ -294,10 +296,7 @@ TEST(Train, BpttStepsOncePerKWindowsAndResumesExactly) {
 }
 
 TEST(Train, BetaNoiseAndDropoutChangeTrainingAndStayDeterministic) {
-  setThreadCount(1);
-  auto dir = tempDir("train-beta-noise");
-  std::string data = tinyDataset((dir / "data").string(), {"walk"}, 32, 1);
-  TrainConfig c = smallTrainConfig(data);
+  auto [dir, c] = Tiny("train-beta-noise", {"walk"}, 32);
   c.max_steps = 4;
   c.model.attention.dropout = 0;  // no other random draw: the betas alone can change the run
   train(c, quiet((dir / "plain").string()));
@@ -317,10 +316,9 @@ TEST(Train, BetaNoiseAndDropoutChangeTrainingAndStayDeterministic) {
 }
 
 TEST(Train, LrScaleSlowsTheNamedParametersAndRefusesWhatCannotApply) {
-  setThreadCount(1);
-  auto dir = tempDir("train-lr-scale");
-  std::string data = tinyDataset((dir / "data").string(), {"walk"}, 32, 1);
-  TrainConfig c = smallTrainConfig(data);
+  Tiny t("train-lr-scale", {"walk"}, 32);
+  const std::filesystem::path dir = t.dir;  // (not a structured binding: lambdas capture it)
+  TrainConfig c = t.c;
   c.max_steps = 4;
   c.optim.schedule = "constant";
   // Staged training: both runs start from the same checkpoint; the staged one moves
@@ -349,21 +347,12 @@ TEST(Train, LrScaleSlowsTheNamedParametersAndRefusesWhatCannotApply) {
            {{"no_such"}, "no_such"}, {{""}, "every parameter"}}) {
     TrainConfig bad = c;
     bad.optim.lr_scale_prefixes = prefixes;
-    try {
-      train(bad, quiet((dir / "bad").string()));
-      ADD_FAILURE() << needle;
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
+    const std::string message = inputErrorOf([&] { train(bad, quiet((dir / "bad").string())); });
+    EXPECT_NE(message.find(needle), std::string::npos) << "'" << message << "' lacks " << needle;
   }
   TrainConfig both = c;
   both.init_from = init;
   both.freeze = {"posing"};
   both.optim.lr_scale_prefixes = {"posing"};
-  try {
-    train(both, quiet((dir / "both").string()));
-    ADD_FAILURE() << "frozen and scaled";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("both frozen"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(inputErrorOf([&] { train(both, quiet((dir / "both").string())); }).find("both frozen"), std::string::npos);
 }
