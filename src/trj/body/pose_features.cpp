@@ -28,11 +28,7 @@ RowMatrixXd poseFeatures(const RowMatrixXd& poses, const std::string& rep, const
         continue;
       }
       Eigen::Matrix3d R = axisAngleToMatrix(aa);
-      if (global) {
-        const int p = parents[size_t(j)];
-        G[size_t(j)] = (p > 0 ? G[size_t(p)] : Eigen::Matrix3d::Identity()) * R;
-        R = G[size_t(j)];
-      }
+      if (global) R = G[size_t(j)] = G[size_t(parents[size_t(j)])] * R;  // G[0] stays I
       // The first two columns of R - I: continuous in the rotation, zero at rest.
       const Eigen::Matrix3d D = R - Eigen::Matrix3d::Identity();
       out.row(t).segment<3>(6 * (j - 1)) = D.col(0).transpose();

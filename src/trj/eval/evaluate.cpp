@@ -76,6 +76,7 @@ EvalResult evaluate(const EvalConfig& cfg, bool progress) {
       throw InputError(cfg.checkpoints[run.checkpoint], "checkpoint expects " + std::to_string(ck.poseDim) +
                                                " pose values per frame, the dataset gives " + std::to_string(data.poseDim));
     std::map<std::string, MetricsAggregator> byCategory;
+    std::map<int, torch::Tensor> predictedBetas;  // by mesh, with predicted_betas
     std::map<std::string, int> sequences;
     std::vector<std::string> order;
     for (const auto& seq : data.sequences) {
@@ -87,9 +88,13 @@ EvalResult evaluate(const EvalConfig& cfg, bool progress) {
       pred.F = mesh.rest.F;
       pred.label = name;
       torch::Tensor betas = seq.betas;
-      if (run.predictedBetas) {
-        torch::NoGradGuard noGrad;
-        betas = ck.model->predictBetas(mesh);
+      if (run.predictedBetas) {  // once per mesh: beta' depends on the geometry alone
+        torch::Tensor& predicted = predictedBetas[seq.mesh];
+        if (!predicted.defined()) {
+          torch::NoGradGuard noGrad;
+          predicted = ck.model->predictBetas(mesh);
+        }
+        betas = predicted;
       }
       animate(ck.model, mesh, seq.poses, betas, seq.dt,
               [&](int64_t t, const Vertices& X) {

@@ -103,15 +103,16 @@ template <typename Config>
 nlohmann::json normalised(const nlohmann::json& stored, const std::string& origin) {
   return configToJson(parseConfig<Config>(stored, origin));
 }
-nlohmann::json normalisedTrainSettings(nlohmann::json stored, const std::string& origin) {
-  stored["config"] = normalised<TrainConfig>(stored.at("config"), origin);
-  stored["dataset"] = normalised<MakeDatasetConfig>(stored.at("dataset"), origin);
-  return stored;
+nlohmann::json normalisedTrainSettings(const nlohmann::json& stored, const std::string& origin) {
+  nlohmann::json out = stored;
+  out["config"] = normalised<TrainConfig>(stored.at("config"), origin);
+  out["dataset"] = normalised<MakeDatasetConfig>(stored.at("dataset"), origin);
+  return out;
 }
 
 // A step is done when its marker holds the same settings (after `normalise`).
 bool done(const fs::path& marker, const nlohmann::json& settings,
-          nlohmann::json (*normalise)(nlohmann::json, const std::string&)) {
+          nlohmann::json (*normalise)(const nlohmann::json&, const std::string&)) {
   std::error_code ec;
   if (!fs::exists(marker, ec)) return false;
   try {
@@ -161,8 +162,7 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
   MakeDatasetConfig dcfg = parseConfig<MakeDatasetConfig>(dj, cfg.dataset_config);
   nlohmann::json dsettings = configToJson(dcfg);
   const fs::path dmarker = out / "data.done.json";
-  if (done(dmarker, dsettings, [](nlohmann::json j, const std::string& o) { return normalised<MakeDatasetConfig>(j, o); }) &&
-      fs::exists(out / "data" / "manifest.json", ec)) {
+  if (done(dmarker, dsettings, normalised<MakeDatasetConfig>) && fs::exists(out / "data" / "manifest.json", ec)) {
     result.skipped.push_back("dataset");
     spdlog::info("dataset: done ({}), skipped", (out / "data").string());
   } else {

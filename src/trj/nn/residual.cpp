@@ -46,20 +46,14 @@ torch::Tensor ResidualNetwork::forward(const torch::Tensor& JP, const torch::Ten
                              in_.bias();  // (F, h)
   torch::Tensor frameTerm = in_.part(4, sinusoidalEncoding(times.unsqueeze(-1), timeFrequencies_));  // (W, h)
   if (frameInput_ == "pose") frameTerm = frameTerm + in_.part(5, poses);
-  torch::Tensor rate;
-  if (frameInput_ == "posing") {
-    // A per-face-and-frame term: chunked by frames at inference, as the rest.
-    torch::Tensor frames = torch::arange(W, torch::kLong);
-    rate = chunked(frames, 0, chunking::framesPerChunk(F), [&](const torch::Tensor& idx) {
-      const int64_t first = idx[0].item<int64_t>(), n = idx.size(0);
-      torch::Tensor posing = in_.part(5, jacFC->forward(JP.narrow(0, first, n)));  // (n, F, h)
-      return net_->forwardFromFirst(windowTerm.unsqueeze(0) + frameTerm.narrow(0, first, n).unsqueeze(1) + posing);
-    });
-  } else {
-    rate = chunked(frameTerm, 0, chunking::framesPerChunk(F), [&](const torch::Tensor& tt) {
-      return net_->forwardFromFirst(windowTerm.unsqueeze(0) + tt.unsqueeze(1));
-    });
-  }  // (W, F, 9): dJ^R/dt at each frame
+  // Chunked by frames at inference; "posing" adds a per-face-and-frame term per chunk.
+  const torch::Tensor frames = torch::arange(W, torch::kLong);
+  torch::Tensor rate = chunked(frames, 0, chunking::framesPerChunk(F), [&](const torch::Tensor& idx) {
+    const int64_t first = idx[0].item<int64_t>(), n = idx.size(0);
+    torch::Tensor x = windowTerm.unsqueeze(0) + frameTerm.narrow(0, first, n).unsqueeze(1);  // (n, F, h)
+    if (frameInput_ == "posing") x = x + in_.part(5, jacFC->forward(JP.narrow(0, first, n)));
+    return net_->forwardFromFirst(x);
+  });  // (W, F, 9): dJ^R/dt at each frame
 
   // Euler (eq. 9): J^R_k = J^R_0 + dt * sum_{j<k} f_R(t_j), J^R_0 carried from the
   // previous window (zero at the sequence's start, eq. 6).

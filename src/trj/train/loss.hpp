@@ -9,6 +9,8 @@
 
 #include <torch/torch.h>
 
+#include <vector>
+
 #include "trj/config/train_config.hpp"
 #include "trj/nn/model.hpp"
 #include "trj/train/batching.hpp"
@@ -22,5 +24,10 @@ struct WindowLoss {
 
 /// The loss of `out`, the model's output on window `w`.
 WindowLoss windowLoss(TrjModel& model, const Window& w, const WindowOutput& out, const TrainConfig& config);
+
+/// The mean of several windows' losses (one optimizer step over bptt_windows
+/// windows): `total` keeps every window's graph, the parts (for the log) are
+/// detached. One window: that window's loss, unchanged.
+WindowLoss meanLoss(const std::vector<WindowLoss>& windows);
 
 }  // namespace trj

@@ -99,14 +99,11 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
     std::vector<int> order = epochOrder(int(data.sequences.size()), cfg.seed, st.cursor.epoch);
     // One optimizer step per bptt_windows windows of a sequence (default: per window),
     // from the mean of their losses; the carried state is cut after each step.
-    torch::Tensor pending;   // the summed loss of the windows since the last step
-    WindowLoss pendingParts;  // their summed parts, detached, for the log
-    int pendingWindows = 0;
-    WindowLoss loss;
+    std::vector<WindowLoss> group;  // the windows since the last step
     while (st.cursor.sequence < int(order.size()) && !stop) {
       const Window w = windowAt(data, order, st.cursor, mc.window);
       if (w.startsSequence()) carried = model->startSequence(*w.mesh);
-      if (pendingWindows == 0) {
+      if (group.empty()) {
         optimizer->zero_grad();
         scheduleStep(*optimizer, cfg.optim, st.step, totalSteps);
       }
@@ -118,41 +115,26 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
         throw RuntimeFailure("non-finite values at step " + std::to_string(st.step + 1) + " (sequence " +
                              w.sequence->name + "): " + e.what() + stopped);
       }
-      loss = windowLoss(model, w, out, cfg);
-      const double windowValue = loss.total.item<double>();
+      group.push_back(windowLoss(model, w, out, cfg));
+      const double windowValue = group.back().total.item<double>();
       if (!std::isfinite(windowValue))
         throw RuntimeFailure("non-finite loss at step " + std::to_string(st.step + 1) + " (sequence " + w.sequence->name +
                              ")" + stopped);
-      pending = pendingWindows == 0 ? loss.total : pending + loss.total;
-      if (cfg.bptt_windows > 1) {
-        const WindowLoss part{loss.vertex.detach(), loss.jacobian.detach(), loss.beta.detach(), loss.total.detach()};
-        pendingParts = pendingWindows == 0
-                           ? part
-                           : WindowLoss{pendingParts.vertex + part.vertex, pendingParts.jacobian + part.jacobian,
-                                        pendingParts.beta + part.beta, pendingParts.total + part.total};
-      }
-      ++pendingWindows;
       advance(st.cursor, w);
-      const double v = loss.vertex.item<double>();
-      st.epochVertex += v;
+      st.epochVertex += group.back().vertex.item<double>();
       st.epochTotal += windowValue;
       ++st.epochWindows;
-      if (pendingWindows < cfg.bptt_windows && !w.endsSequence()) continue;
+      if (int(group.size()) < cfg.bptt_windows && !w.endsSequence()) continue;
 
-      const torch::Tensor stepLoss = pendingWindows == 1 ? pending : pending / double(pendingWindows);
-      const double lossValue = pendingWindows == 1 ? windowValue : stepLoss.item<double>();
-      if (pendingWindows > 1) {  // the log shows the step's means
-        const double n = pendingWindows;
-        loss = WindowLoss{pendingParts.vertex / n, pendingParts.jacobian / n, pendingParts.beta / n, pendingParts.total / n};
-      }
-      optimizerStep(model, *optimizer, cfg.optim, stepLoss, st.step + 1, w.sequence->name, stopped);
+      const WindowLoss loss = meanLoss(group);
+      group.clear();
+      optimizerStep(model, *optimizer, cfg.optim, loss.total, st.step + 1, w.sequence->name, stopped);
       carried.detach();
-      pending = torch::Tensor();
-      pendingWindows = 0;
       ++st.step;
       result.seconds = seconds();
       if (st.step % cfg.log_every == 0)
-        metrics.write(st.step, st.cursor.epoch + 1, lossValue, loss, currentLr(*optimizer), st.elapsedBefore + result.seconds);
+        metrics.write(st.step, st.cursor.epoch + 1, loss.total.item<double>(), loss, currentLr(*optimizer),
+                      st.elapsedBefore + result.seconds);
       char note[64];
       std::snprintf(note, sizeof note, "vertex %.3g", loss.vertex.item<double>());
       progress.tick(1, note);
