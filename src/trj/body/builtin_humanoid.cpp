@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <functional>
+#include <iterator>
 
 #include "trj/core/error.hpp"
 
@@ -197,25 +198,24 @@ struct Spec {
   Eigen::Vector3d hip, knee, ankle, shoulderJ, elbow, wrist;
 };
 
+/// What each shape parameter p_i changes, in the order of p: the field of Spec it
+/// sets to base + gain * p_i (scale factors have base 1; belly, chest and butt are
+/// offsets in metres with base 0).
+struct ShapeGain {
+  double Spec::*field;
+  double base, gain;
+};
+constexpr ShapeGain kShapeGains[] = {
+    {&Spec::height, 1, 0.040},   {&Spec::girth, 1, 0.070},    {&Spec::leg, 1, 0.035},      {&Spec::torso, 1, 0.040},
+    {&Spec::arm, 1, 0.040},      {&Spec::shoulder, 1, 0.060}, {&Spec::hipw, 1, 0.060},     {&Spec::belly, 0, 0.020},
+    {&Spec::chest, 0, 0.016},    {&Spec::butt, 0, 0.016},     {&Spec::head, 1, 0.050},     {&Spec::neck, 1, 0.100},
+    {&Spec::thigh, 1, 0.080},    {&Spec::armg, 1, 0.080},     {&Spec::foot, 1, 0.050},     {&Spec::hand, 1, 0.060}};
+static_assert(std::size(kShapeGains) == kShapeParams, "one gain per shape parameter");
+
 Spec makeSpec(const Eigen::VectorXd& p) {
   TRJ_ASSERT(p.size() == kShapeParams, "builtin body: wrong number of shape parameters");
   Spec s;
-  s.height = 1 + 0.040 * p[0];
-  s.girth = 1 + 0.070 * p[1];
-  s.leg = 1 + 0.035 * p[2];
-  s.torso = 1 + 0.040 * p[3];
-  s.arm = 1 + 0.040 * p[4];
-  s.shoulder = 1 + 0.060 * p[5];
-  s.hipw = 1 + 0.060 * p[6];
-  s.belly = 0.020 * p[7];
-  s.chest = 0.016 * p[8];
-  s.butt = 0.016 * p[9];
-  s.head = 1 + 0.050 * p[10];
-  s.neck = 1 + 0.100 * p[11];
-  s.thigh = 1 + 0.080 * p[12];
-  s.armg = 1 + 0.080 * p[13];
-  s.foot = 1 + 0.050 * p[14];
-  s.hand = 1 + 0.060 * p[15];
+  for (int i = 0; i < kShapeParams; ++i) s.*kShapeGains[i].field = kShapeGains[i].base + kShapeGains[i].gain * p[i];
 
   s.yAnkle = 0.080 * s.leg;
   s.yKnee = s.yAnkle + 0.390 * s.leg;
@@ -423,19 +423,12 @@ constexpr HeadRing kHeadR[kHeadRings] = {
 
 Eigen::Vector3d headTarget(const Spec& s, const CageTag& t) {
   const HeadRing& R = kHeadR[t.ring - 1];
-  const Eigen::Vector3d X(1, 0, 0), Z(0, 0, 1);
-  Eigen::Vector3d c;
-  double k;
-  if (t.ring <= 2) {
-    // Ring N1 keeps its distance to the neck base; the neck length acts above it.
-    double y = t.ring == 1 ? s.yNeckBase + R.dy : s.yN2;
-    c = {0, y, R.zc};
-    k = s.girth;
-  } else {
-    c = {0, s.yN2 + R.dy * s.head, R.zc};
-    k = s.head;
-  }
-  return ringCorner(c, X, Z, R.rx * k, R.rx * k, R.rFront * k, R.rBack * k, t.a, t.b);
+  // Rings N1-N2 (the neck) scale with the girth, the head's rings with the head.
+  // Ring N1 keeps its distance to the neck base; the neck length acts above it.
+  const double y = t.ring == 1 ? s.yNeckBase + R.dy : t.ring == 2 ? s.yN2 : s.yN2 + R.dy * s.head;
+  const double k = t.ring <= 2 ? s.girth : s.head;
+  return ringCorner(Eigen::Vector3d(0, y, R.zc), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ(), R.rx * k,
+                    R.rx * k, R.rFront * k, R.rBack * k, t.a, t.b);
 }
 
 }  // namespace

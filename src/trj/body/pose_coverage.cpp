@@ -11,6 +11,7 @@
 #include "trj/body/rotation.hpp"
 #include "trj/body/skeleton.hpp"
 #include "trj/core/error.hpp"
+#include "trj/core/random.hpp"
 
 namespace trj {
 
@@ -19,17 +20,6 @@ using namespace anatomy;
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
-
-/// Deterministic across platforms (the distributions of <random> are not).
-class Rng {
- public:
-  explicit Rng(uint64_t seed) : g_(seed) {}
-  double uniform(double a = 0, double b = 1) { return a + (b - a) * double(g_() >> 11) * 0x1.0p-53; }
-  int index(int n) { return std::min(n - 1, int(uniform(0, n))); }
-
- private:
-  std::mt19937_64 g_;
-};
 
 }  // namespace
 

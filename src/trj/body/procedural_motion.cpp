@@ -10,6 +10,7 @@
 #include "trj/body/rotation.hpp"
 #include "trj/body/skeleton.hpp"
 #include "trj/core/error.hpp"
+#include "trj/core/random.hpp"
 
 namespace trj {
 
@@ -57,17 +58,6 @@ double softMin(const Eigen::Ref<const Eigen::VectorXd>& x, double tau) {
   for (Eigen::Index i = 0; i < x.size(); ++i) sum += std::exp(-(x[i] - lo) / tau);
   return lo - tau * std::log(sum);
 }
-
-/// Deterministic across platforms: mt19937_64 is specified exactly, the
-/// distributions of <random> are not.
-class Rng {
- public:
-  explicit Rng(uint64_t seed) : g_(seed) {}
-  double uniform(double a, double b) { return a + (b - a) * double(g_() >> 11) * 0x1.0p-53; }
-
- private:
-  std::mt19937_64 g_;
-};
 
 /// One subject's style. Every value is mean + variation * spread.
 struct Style {

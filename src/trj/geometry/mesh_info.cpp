@@ -78,26 +78,20 @@ MeshReport inspectMesh(const Mesh& m) {
 }
 
 nlohmann::json toJson(const MeshReport& r) {
-  return {{"vertices", r.vertices},
-          {"faces", r.faces},
-          {"components", r.components},
-          {"boundary_loops", r.boundaryLoops},
-          {"boundary_edges", r.boundaryEdges},
-          {"non_manifold_edges", r.nonManifoldEdges},
-          {"non_manifold_vertices", r.nonManifoldVertices},
-          {"inconsistently_oriented_edges", r.inconsistentEdges},
-          {"degenerate_faces", r.degenerateFaces},
-          {"duplicate_faces", r.duplicateFaces},
-          {"unreferenced_vertices", r.unreferencedVertices},
-          {"non_finite_vertices", r.nonFiniteVertices},
-          {"euler_characteristic", r.eulerCharacteristic},
-          {"closed", r.closed()},
-          {"manifold", r.manifold()},
-          {"bbox_min", {r.bboxMin.x(), r.bboxMin.y(), r.bboxMin.z()}},
-          {"bbox_max", {r.bboxMax.x(), r.bboxMax.y(), r.bboxMax.z()}},
-          {"height", r.height},
-          {"surface_area", r.surfaceArea},
-          {"signed_volume", r.signedVolume}};
+  auto xyz = [](const Eigen::Vector3d& v) { return nlohmann::json{v.x(), v.y(), v.z()}; };
+  nlohmann::json j = {{"vertices", r.vertices}, {"faces", r.faces}, {"components", r.components}};
+  // Topology: boundaries and what keeps the mesh from being a closed 2-manifold.
+  j.update({{"boundary_loops", r.boundaryLoops}, {"boundary_edges", r.boundaryEdges},
+            {"non_manifold_edges", r.nonManifoldEdges}, {"non_manifold_vertices", r.nonManifoldVertices},
+            {"inconsistently_oriented_edges", r.inconsistentEdges}, {"euler_characteristic", r.eulerCharacteristic},
+            {"closed", r.closed()}, {"manifold", r.manifold()}});
+  // Defects a solve would trip on.
+  j.update({{"degenerate_faces", r.degenerateFaces}, {"duplicate_faces", r.duplicateFaces},
+            {"unreferenced_vertices", r.unreferencedVertices}, {"non_finite_vertices", r.nonFiniteVertices}});
+  // Geometry, in the file's units.
+  j.update({{"bbox_min", xyz(r.bboxMin)}, {"bbox_max", xyz(r.bboxMax)}, {"height", r.height},
+            {"surface_area", r.surfaceArea}, {"signed_volume", r.signedVolume}});
+  return j;
 }
 
 std::string toText(const MeshReport& r) {

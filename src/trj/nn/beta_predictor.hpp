@@ -13,7 +13,6 @@ namespace trj {
 
 class BetaPredictor {
  public:
-  BetaPredictor() = default;
   /// Registers "beta_faces" and "beta_head" in `owner`. faceWidth: width of the
   /// per-face features it reads.
   BetaPredictor(torch::nn::Module& owner, const ModelConfig& config, int64_t faceWidth);

@@ -17,15 +17,15 @@ TrjModelImpl::TrjModelImpl(const ModelConfig& c, int64_t poseDim) : config_(c), 
   const int64_t faceWidth = f.face_out + (f.use_wks ? f.wks_energies : 0);
   auto makeFaceMlp = [&] { return register_module("face_mlp", Mlp(mlpWidths(6, f.face_mlp, f.face_out), 1.0, true)); };
   if (c.method == Method::vertex_ode) {
-    vertexOde_ = VertexOde(*this, c, poseDim);
+    vertexOde_.emplace(*this, c, poseDim);
   } else {
     jacFC_ = register_module("jac_fc", makeJacFC(c.jac_hidden, c.jac_out));
     faceMlp_ = makeFaceMlp();
-    posing_ = PosingNetwork(*this, c, faceWidth, poseDim);
-    if (c.method == Method::trj) residual_ = ResidualNetwork(*this, c, poseDim);
+    posing_.emplace(*this, c, faceWidth, poseDim);
+    if (c.method == Method::trj) residual_.emplace(*this, c, poseDim);
   }
   if (c.beta_predictor) {
-    betaPredictor_ = BetaPredictor(*this, c, faceWidth);
+    betaPredictor_.emplace(*this, c, faceWidth);
     if (!faceMlp_) faceMlp_ = makeFaceMlp();
   }
 }
@@ -45,13 +45,13 @@ WindowOutput TrjModelImpl::forwardWindow(const MeshFeatures& mesh, const torch::
                                          const torch::Tensor& betas, double dt, SequenceState& state) {
   WindowOutput out;
   if (config_.method == Method::vertex_ode) {
-    out.X = vertexOde_.forward(mesh, poses, betas, dt, state.position);
+    out.X = vertexOde_->forward(mesh, poses, betas, dt, state.position);
   } else {
     const int64_t W = poses.size(0);
-    out.posing = posing_.forward(mesh, poses, jacFC_, [&] { return faceFeatures(mesh); });  // (W, F, 9)
+    out.posing = posing_->forward(mesh, poses, jacFC_, [&] { return faceFeatures(mesh); });  // (W, F, 9)
     out.J = out.posing;
     if (config_.method == Method::trj && residualEnabled_) {
-      out.residual = residual_.forward(out.posing, mesh.J0, jacFC_, betas, poses, dt, state.residual, state.previous);
+      out.residual = residual_->forward(out.posing, mesh.J0, jacFC_, betas, poses, dt, state.residual, state.previous);
       out.J = out.posing + out.residual;  // eq. 7
     }
     out.X = poissonSolve(out.J.view({W, mesh.numFaces(), 3, 3}), mesh.solver);  // eq. 2
@@ -66,7 +66,7 @@ torch::Tensor TrjModelImpl::predictBetas(const MeshFeatures& mesh) {
   // posing needs: the beta-predictor reads the shared features detached.
   torch::Tensor features = faceFeatures(mesh);
   if (config_.method != Method::vertex_ode) features = features.detach();
-  return betaPredictor_.forward(features, mesh.faceAreas);
+  return betaPredictor_->forward(features, mesh.faceAreas);
 }
 
 }  // namespace trj

@@ -13,6 +13,8 @@
 
 #include <torch/torch.h>
 
+#include <optional>
+
 #include "trj/config/model_config.hpp"
 #include "trj/nn/beta_predictor.hpp"
 #include "trj/nn/layers.hpp"
@@ -77,10 +79,11 @@ class TrjModelImpl : public torch::nn::Module {
   // Layers shared by the parts: JacFC (f_P's and f_R's Jacobian code) and the
   // per-face MLP (f_P's and the beta-predictor's features).
   Mlp jacFC_{nullptr}, faceMlp_{nullptr};
-  PosingNetwork posing_;
-  ResidualNetwork residual_;
-  VertexOde vertexOde_;
-  BetaPredictor betaPredictor_;
+  // The parts: each present only where the method (and model.beta_predictor) uses it.
+  std::optional<PosingNetwork> posing_;
+  std::optional<ResidualNetwork> residual_;
+  std::optional<VertexOde> vertexOde_;
+  std::optional<BetaPredictor> betaPredictor_;
 };
 TORCH_MODULE(TrjModel);
 

@@ -16,7 +16,6 @@ namespace trj {
 
 class PosingNetwork {
  public:
-  PosingNetwork() = default;
   /// Registers f_P's layers in `owner` as "posing" (the name checkpoints and
   /// `freeze` lists use). faceWidth: width of C; poseDim: numbers per frame of M_t.
   PosingNetwork(torch::nn::Module& owner, const ModelConfig& config, int64_t faceWidth, int64_t poseDim);

@@ -21,7 +21,6 @@ namespace trj {
 
 class ResidualNetwork {
  public:
-  ResidualNetwork() = default;
   /// Registers A^P ("encoder_p"), A^R ("encoder_r", unless attention.shared), the
   /// beta encoder ("beta_fc") and f_R ("residual") in `owner`, in that order.
   /// poseDim: pose values per frame (read with residual_frame_input "pose").

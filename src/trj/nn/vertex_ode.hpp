@@ -16,7 +16,6 @@ namespace trj {
 
 class VertexOde {
  public:
-  VertexOde() = default;
   /// Registers "vertex_mlp", "beta_fc" and "vertex_net" in `owner`, in that order.
   VertexOde(torch::nn::Module& owner, const ModelConfig& config, int64_t poseDim);
 
