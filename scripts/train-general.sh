@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Trains the general model that trj ships in models/general/ and that the main job
 # and `trj retarget` (with no --checkpoint) use: `trj experiment` with
-# configs/experiments/general.json (the dataset of configs/dataset-general.json,
-# NJF(M_t) 30,000 steps, then TRJ as that posing network plus a residual trained
-# 3,000 steps, on two threads as the shipped model was: results depend a little on
-# the thread count), its evaluation by evaluation set on held-out bodies, then the
-# slim models (trj export-model) and their metrics copied into models/general/.
-# About 60 minutes on 2 cores.
+# configs/experiments/general.json (the dataset of configs/dataset-general.json;
+# NJF(M_t) 30,000 steps, then 30,000 more from them with a fresh Adam; TRJ as that
+# posing network plus a residual trained 3,000 steps; on two threads as the shipped
+# model was: results depend a little on the thread count), its evaluation by
+# evaluation set on held-out bodies, then the slim models (trj export-model) and
+# their metrics copied into models/general/. About 100 minutes on 2 cores.
 # Usage: scripts/train-general.sh [--threads N]
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -18,7 +18,7 @@ if [ "${1:-}" = "--threads" ]; then threads="$2"; fi
 "$trj" --threads "$threads" experiment --config configs/experiments/general.json
 mkdir -p models/general
 "$trj" export-model --checkpoint runs/general/general-trj/checkpoints/best.pt --out models/general/trj.pt --overwrite
-"$trj" export-model --checkpoint runs/general/general-njf/checkpoints/best.pt --out models/general/njf.pt --overwrite
+"$trj" export-model --checkpoint runs/general/general-njf-long/checkpoints/best.pt --out models/general/njf.pt --overwrite
 cp runs/general/results/metrics.md models/general/metrics.md
 cp runs/general/results/metrics.csv models/general/metrics.csv
 echo "models/general/: trj.pt, njf.pt, metrics.md (held-out bodies, by evaluation set)"
