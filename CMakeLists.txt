@@ -57,7 +57,8 @@ target_precompile_headers(trj_ml PRIVATE ${CMAKE_SOURCE_DIR}/src/trj/torch_pch.h
 # header: force-including it costs about ten seconds per file.
 set_source_files_properties(
   ${CMAKE_SOURCE_DIR}/src/trj/eval/metrics.cpp ${CMAKE_SOURCE_DIR}/src/trj/eval/tables.cpp
-  ${CMAKE_SOURCE_DIR}/src/trj/eval/experiment.cpp ${CMAKE_SOURCE_DIR}/src/trj/retarget/target_mesh.cpp
+  ${CMAKE_SOURCE_DIR}/src/trj/eval/experiment.cpp ${CMAKE_SOURCE_DIR}/src/trj/eval/study.cpp
+  ${CMAKE_SOURCE_DIR}/src/trj/retarget/target_mesh.cpp
   ${CMAKE_SOURCE_DIR}/src/trj/retarget/motion_source.cpp
   PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 

@@ -19,10 +19,7 @@ void addExperiment(CLI::App& app, Runner& run) {
   sub->add_option("--set", o->set, "override a config key (repeatable)");
   sub->callback([&run, o] {
     run = [o] {
-      nlohmann::json j = readJsonFile(o->config);
-      for (const auto& s : o->set) applyOverride(j, s);
-      if (!o->out.empty()) j["out"] = o->out;
-      ExperimentConfig cfg = parseConfig<ExperimentConfig>(j, o->config);
+      const ExperimentConfig cfg = loadConfig<ExperimentConfig>(o->config, o->set, o->out);
       ExperimentResult r = runExperiment(cfg, o->config);
       std::cout << r.eval.markdown;
       spdlog::info("experiment done in {:.0f} s; tables in {}/results", r.seconds, cfg.out);

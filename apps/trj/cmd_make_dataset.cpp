@@ -18,10 +18,7 @@ void addMakeDataset(CLI::App& app, Runner& run) {
   sub->add_flag("--overwrite", o->overwrite, "replace a dataset already in the folder");
   sub->callback([&run, o] {
     run = [o] {
-      nlohmann::json j = readJsonFile(o->config);
-      for (const auto& s : o->set) applyOverride(j, s);
-      if (!o->out.empty()) j["out"] = o->out;
-      MakeDatasetConfig cfg = parseConfig<MakeDatasetConfig>(j, o->config);
+      const MakeDatasetConfig cfg = loadConfig<MakeDatasetConfig>(o->config, o->set, o->out);
       MakeDatasetResult r = makeDataset(cfg, o->overwrite);
       spdlog::info("wrote {} sequences ({} frames) in {:.1f} s: {}", r.sequences, r.frames, r.seconds, r.manifest);
       return 0;

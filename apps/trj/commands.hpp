@@ -18,6 +18,7 @@ void addRender(CLI::App& app, Runner& run);
 void addRetarget(CLI::App& app, Runner& run);
 void addEval(CLI::App& app, Runner& run);
 void addExperiment(CLI::App& app, Runner& run);
+void addStudy(CLI::App& app, Runner& run);
 void addMakeMesh(CLI::App& app, Runner& run);
 void addExportModel(CLI::App& app, Runner& run);
 

@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
   cli::addRetarget(app, run);
   cli::addEval(app, run);
   cli::addExperiment(app, run);
+  cli::addStudy(app, run);
   cli::addMakeMesh(app, run);
   cli::addExportModel(app, run);
   cli::addRender(app, run);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <fstream>
 
+#include "support/files.hpp"
 #include "support/meshes.hpp"
 #include "support/tiny_configs.hpp"
 #include "trj/eval/experiment.hpp"
@@ -16,7 +17,6 @@ using namespace trj::test;
 namespace fs = std::filesystem;
 
 namespace {
-void writeJson(const fs::path& path, const nlohmann::json& j) { std::ofstream(path) << j.dump(2); }
 
 bool contains(const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); }
 }  // namespace
@@ -24,12 +24,9 @@ bool contains(const std::vector<std::string>& v, const std::string& s) { return 
 TEST(Experiment, TrainsSourcesFirstWritesTheTableAndSkipsWhatIsDone) {
   setThreadCount(1);
   auto dir = tempDir("experiment");
-  writeJson(dir / "data.json", {{"source", "builtin"},
-                                {"builtin",
-                                 {{"faces", 500}, {"train_subjects", 1}, {"test_subjects", 1}, {"frames", 24},
-                                  {"categories", {"walk"}}}}});
-  writeJson(dir / "trj.json", test::tinyTrainJson("trj", 3, 16));
-  writeJson(dir / "njf.json", test::tinyTrainJson("njf", 3, 16));
+  writeJsonFile(dir / "data.json", tinyDatasetJson({"walk"}));
+  writeJsonFile(dir / "trj.json", test::tinyTrainJson("trj", 3, 16));
+  writeJsonFile(dir / "njf.json", test::tinyTrainJson("njf", 3, 16));
   ExperimentConfig c;
   c.out = (dir / "out").string();
   c.dataset_config = (dir / "data.json").string();
@@ -67,7 +64,7 @@ TEST(Experiment, TrainsSourcesFirstWritesTheTableAndSkipsWhatIsDone) {
     ASSERT_TRUE(j["settings"]["config"]["model"]["attention"].erase("first_window")) << run;
     if (run == "njf") olderNjf = j;
     else j["settings"]["init_from"] = olderNjf;
-    writeJson(marker, j);
+    writeJsonFile(marker, j);
   }
   ExperimentResult older = runExperiment(c, "test", false);
   EXPECT_TRUE(contains(older.skipped, "train trj"));
@@ -77,7 +74,7 @@ TEST(Experiment, TrainsSourcesFirstWritesTheTableAndSkipsWhatIsDone) {
   fs::copy_file(dir / "out" / "njf" / "checkpoints" / "best.pt", dir / "source.pt");
   nlohmann::json ft = test::tinyTrainJson("njf", 3, 16);
   ft["init_from"] = (dir / "source.pt").string();
-  writeJson(dir / "ft.json", ft);
+  writeJsonFile(dir / "ft.json", ft);
   ExperimentConfig fine = c;
   fine.out = (dir / "out-ft").string();
   fine.train_configs = {(dir / "ft.json").string()};
@@ -88,7 +85,7 @@ TEST(Experiment, TrainsSourcesFirstWritesTheTableAndSkipsWhatIsDone) {
   EXPECT_FALSE(contains(runExperiment(fine, "test", false).skipped, "train ft"));
 
   // NJF's config changes: NJF trains again, and so does TRJ, which starts from it.
-  writeJson(dir / "njf.json", test::tinyTrainJson("njf", 4, 16));
+  writeJsonFile(dir / "njf.json", test::tinyTrainJson("njf", 4, 16));
   ExperimentResult third = runExperiment(c, "test", false);
   EXPECT_TRUE(contains(third.skipped, "dataset"));
   EXPECT_FALSE(contains(third.skipped, "train njf"));

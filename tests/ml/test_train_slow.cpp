@@ -1,6 +1,8 @@
 // Training: overfitting, exact resume, non-finite guards.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <map>
 
@@ -355,4 +357,60 @@ TEST(Train, LrScaleSlowsTheNamedParametersAndRefusesWhatCannotApply) {
   both.freeze = {"posing"};
   both.optim.lr_scale_prefixes = {"posing"};
   EXPECT_NE(inputErrorOf([&] { train(both, quiet((dir / "both").string())); }).find("both frozen"), std::string::npos);
+}
+
+// Validation (train.validation): the held-out loss is logged every `every` steps,
+// best.pt is the model of the lowest one, patience stops the run, and training
+// itself is the same as without validation.
+TEST(Train, ValidationSelectsTheBestModelAndStopsEarlyWithoutChangingTraining) {
+  setThreadCount(1);
+  auto dir = tempDir("train-validation");
+  MakeDatasetConfig d;
+  d.out = (dir / "data").string();
+  d.builtin.faces = 500;
+  d.builtin.train_subjects = 1;
+  d.builtin.test_subjects = 0;
+  d.builtin.val_subjects = 1;
+  d.builtin.categories = {"walk"};
+  d.builtin.frames = 40;
+  makeDataset(d, true, false);
+  TrainConfig c = smallTrainConfig(d.out);
+  c.model.method = Method::trj;
+  c.max_steps = 12;
+  c.log_every = 1;
+  train(c, quiet((dir / "plain").string()));
+  c.validation.every = 2;
+  TrainResult r = train(c, quiet((dir / "validated").string()));
+  EXPECT_EQ(r.steps, 12);
+  expectSameParameters(dir / "plain", dir / "validated", "validation must not change training");
+
+  std::vector<std::pair<int64_t, double>> records;
+  std::ifstream in(dir / "validated" / "validation.jsonl");
+  for (std::string l; std::getline(in, l);) {
+    auto j = nlohmann::json::parse(l);
+    records.push_back({j.at("step").get<int64_t>(), j.at("val_vertex").get<double>()});
+  }
+  ASSERT_EQ(records.size(), 6u);
+  for (size_t i = 0; i < records.size(); ++i) {
+    EXPECT_EQ(records[i].first, int64_t(2 * (i + 1)));
+    EXPECT_TRUE(std::isfinite(records[i].second) && records[i].second > 0);
+  }
+  auto bestRecord = *std::min_element(records.begin(), records.end(),
+                                      [](const auto& a, const auto& b) { return a.second < b.second; });
+  EXPECT_EQ(loadCheckpoint((dir / "validated" / "checkpoints" / "best.pt").string()).meta.at("step"), bestRecord.first);
+
+  // Patience 1: the run stops at the first validation without a new best (a learning
+  // rate this high makes one come soon), and never before.
+  c.optim.lr = 0.05;
+  c.max_steps = 60;
+  c.validation.patience = 1;
+  TrainResult stopped = train(c, quiet((dir / "patient").string()));
+  std::vector<double> v;
+  std::ifstream in2(dir / "patient" / "validation.jsonl");
+  for (std::string l; std::getline(in2, l);) v.push_back(nlohmann::json::parse(l).at("val_vertex").get<double>());
+  ASSERT_FALSE(v.empty());
+  ASSERT_TRUE(stopped.earlyStopped) << "no validation without a new best in 60 steps at lr 0.05";
+  EXPECT_EQ(stopped.steps, int64_t(2 * v.size()));
+  for (size_t i = 1; i + 1 < v.size(); ++i) EXPECT_LT(v[i], *std::min_element(v.begin(), v.begin() + i));
+  EXPECT_GE(v.back(), *std::min_element(v.begin(), v.end() - 1));
 }

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 namespace trj::test {
 
@@ -23,6 +24,14 @@ inline nlohmann::json tinyTrainJson(const std::string& method, int steps, int wi
             {"features", {{"face_mlp", {16}}, {"face_out", 8}, {"wks_eigenpairs", 12}, {"wks_energies", 8}}}}},
           {"max_steps", steps},
           {"wks_cache", false}};
+}
+
+/// A make-dataset config (as its JSON file holds it): the built-in body at 500
+/// faces, one training and one test body, `categories` of `frames` frames.
+inline nlohmann::json tinyDatasetJson(const std::vector<std::string>& categories, int frames = 24) {
+  return {{"source", "builtin"},
+          {"builtin",
+           {{"faces", 500}, {"train_subjects", 1}, {"test_subjects", 1}, {"frames", frames}, {"categories", categories}}}};
 }
 
 }  // namespace trj::test

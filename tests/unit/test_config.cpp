@@ -26,6 +26,10 @@ struct Outer {
     v.section("net", net);
   }
 };
+struct List {
+  std::vector<Inner> layers{Inner{}};
+  void visit(ConfigVisitor& v) { v.sections("layers", layers); }
+};
 std::string errorOf(const std::string& text) {
   try {
     parseConfig<Outer>(parseJsonText(text, "c.json"), "c.json");
@@ -92,4 +96,34 @@ TEST(Config, OverridesSetNestedValues) {
   EXPECT_EQ(o.sizes.size(), 2u);
   EXPECT_THROW(applyOverride(j, "novalue"), UsageError);
   EXPECT_THROW(applyOverride(j, "lr.x=3"), UsageError);
+}
+
+TEST(Config, ArraysOfSectionsReadWriteAndNameTheElement) {
+  List l = parseConfig<List>(parseJsonText(R"({"layers": [{"width": 8}, {"activation": "tanh"}]})", "c.json"), "c.json");
+  ASSERT_EQ(l.layers.size(), 2u);
+  EXPECT_EQ(l.layers[0].width, 8);
+  EXPECT_EQ(l.layers[0].activation, "relu");  // each element starts from the defaults
+  EXPECT_EQ(l.layers[1].width, 64);
+  EXPECT_EQ(l.layers[1].activation, "tanh");
+  nlohmann::json j = configToJson(l);
+  EXPECT_EQ(j["layers"].size(), 2u);
+  EXPECT_EQ(j["layers"][1]["activation"], "tanh");
+  EXPECT_EQ(parseConfig<List>(j, "again").layers[0].width, 8);
+  // A missing key keeps the default list; an empty one empties it.
+  EXPECT_EQ(parseConfig<List>(nlohmann::json::object(), "c.json").layers.size(), 1u);
+  EXPECT_TRUE(parseConfig<List>(parseJsonText(R"({"layers": []})", "c.json"), "c.json").layers.empty());
+  auto listError = [](const std::string& text) {
+    try {
+      parseConfig<List>(parseJsonText(text, "c.json"), "c.json");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(listError(R"({"layers": [{}, {"widht": 3}]})"),
+            "c.json: unknown key 'layers[1].widht' (did you mean 'layers[1].width'?)");
+  EXPECT_EQ(listError(R"({"layers": [{"width": 0}]})"),
+            "c.json: key 'layers[0].width': value 0 is out of range (expected in [1, 4096])");
+  EXPECT_EQ(listError(R"({"layers": [3]})"), "c.json: key 'layers[0]' must be an object, got 3");
+  EXPECT_EQ(listError(R"({"layers": {"width": 3}})"), "c.json: key 'layers': expected an array of objects, got {\"width\":3}");
 }

@@ -26,6 +26,15 @@ json& ConfigVisitor::child(const std::string& key) {
   return json_[key];
 }
 
+json* ConfigVisitor::childArray(const std::string& key) {
+  known_.push_back(key);
+  if (mode_ == Mode::write) return &(json_[key] = json::array());
+  auto it = json_.find(key);
+  if (it == json_.end()) return nullptr;
+  if (!it->is_array()) typeError(key, "an array of objects", *it);
+  return &*it;
+}
+
 const json* ConfigVisitor::find(const std::string& key) {
   known_.push_back(key);
   if (mode_ != Mode::read) return nullptr;

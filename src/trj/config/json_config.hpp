@@ -54,6 +54,21 @@ class ConfigVisitor {
     v.finish();
   }
 
+  /// An array of nested structs, each with its own visit(); errors name the
+  /// element ("axes[1].levels[0].name"). A missing key keeps `values` as it is.
+  template <typename T>
+  void sections(const std::string& key, std::vector<T>& values) {
+    nlohmann::json* array = childArray(key);
+    if (!array) return;
+    if (mode_ == Mode::read) values.assign(array->size(), T{});
+    for (size_t i = 0; i < values.size(); ++i) {
+      if (mode_ == Mode::write) array->push_back(nlohmann::json::object());
+      ConfigVisitor v(mode_, (*array)[i], origin_, fullKey(key) + "[" + std::to_string(i) + "].");
+      values[i].visit(v);
+      v.finish();
+    }
+  }
+
   /// After all fields: in read mode, throws InputError for any key not visited.
   void finish();
   std::string fullKey(const std::string& key) const { return prefix_ + key; }
@@ -62,6 +77,9 @@ class ConfigVisitor {
 
  private:
   nlohmann::json& child(const std::string& key);
+  /// The array at `key`: nullptr when reading and it is missing, an empty array
+  /// when writing; InputError when it is not an array.
+  nlohmann::json* childArray(const std::string& key);
   const nlohmann::json* find(const std::string& key);
   [[noreturn]] void typeError(const std::string& key, const char* expected, const nlohmann::json& got) const;
   void checkRange(const std::string& key, double v, const Range& r) const;
@@ -93,6 +111,18 @@ T parseConfig(const nlohmann::json& json, const std::string& origin) {
   value.visit(v);
   v.finish();
   return value;
+}
+
+/// What the CLI's --config, --set and --out give: the file at `path` with each
+/// "a.b=value" of `overrides` applied and, unless `out` is empty, its "out" key set
+/// to it, read as `T`. Throws InputError naming the file, UsageError for a
+/// malformed override.
+template <typename T>
+T loadConfig(const std::string& path, const std::vector<std::string>& overrides, const std::string& out = "") {
+  nlohmann::json j = readJsonFile(path);
+  for (const auto& o : overrides) applyOverride(j, o);
+  if (!out.empty()) j["out"] = out;
+  return parseConfig<T>(j, path);
 }
 
 /// The resolved config (every field, defaults included) as JSON.

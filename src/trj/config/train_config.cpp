@@ -26,6 +26,13 @@ void LossConfig::visit(ConfigVisitor& v) {
   v.field("beta_weight", beta_weight, "weight of the beta-predictor loss", nonNegative());
 }
 
+void ValidationConfig::visit(ConfigVisitor& v) {
+  v.field("every", every, "steps between validations (0: off)", nonNegative());
+  v.field("split", split, "held-out split validated on");
+  v.field("patience", patience, "validations without a new best before stopping (0: never)", nonNegative());
+  v.field("max_sequences", max_sequences, "validate on at most this many sequences (0: all)", nonNegative());
+}
+
 void TrainConfig::visit(ConfigVisitor& v) {
   v.section("data", data);
   v.section("model", model);
@@ -34,6 +41,7 @@ void TrainConfig::visit(ConfigVisitor& v) {
   v.field("epochs", epochs, "passes over the training sequences", Range{1, 1e9});
   v.field("max_steps", max_steps, "stop after this many steps (0: no limit)", nonNegative());
   v.field("early_stop_vertex_loss", early_stop_vertex_loss, "stop when an epoch's mean vertex loss is below this", nonNegative());
+  v.section("validation", validation);
   v.field("seed", seed, "random seed", nonNegative());
   v.field("checkpoint_every", checkpoint_every, "steps between checkpoints", Range{1, 1e12});
   v.field("log_every", log_every, "steps between metrics-log lines", Range{1, 1e12});
@@ -46,6 +54,9 @@ void TrainConfig::visit(ConfigVisitor& v) {
   if (v.reading() && !freeze.empty() && init_from.empty())
     throw InputError(v.origin(), "key 'freeze' would keep parameters at their random initialisation: set 'init_from' "
                                  "to the checkpoint they come from (or --set freeze=[])");
+  if (v.reading() && validation.every > 0 && validation.split == data.split)
+    throw InputError(v.origin(), "key 'validation.split': '" + validation.split +
+                                     "' is the split the model trains on; validate on held-out bodies (val)");
   if (v.reading() && data.dataset.empty())
     throw InputError(v.origin(), "key 'data.dataset' is required (a folder written by trj make-dataset)");
 }

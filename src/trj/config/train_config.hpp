@@ -43,6 +43,19 @@ struct LossConfig {
   void visit(ConfigVisitor& v);
 };
 
+/// Validation on held-out bodies during training, for model selection and early
+/// stopping: every `every` steps, the mean vertex loss (L_vertex, m^2) over the
+/// whole sequences of `split` (windows in order, the state carried as at inference,
+/// ground-truth betas), logged to <run>/validation.jsonl. best.pt is then the model
+/// of the lowest validation loss, whatever the schedule. Off by default (every 0).
+struct ValidationConfig {
+  int64_t every = 0;         ///< steps between validations; 0: off
+  std::string split = "val";
+  int patience = 0;          ///< validations without a new best before training stops; 0: never early
+  int max_sequences = 0;     ///< at most this many sequences of the split; 0: all
+  void visit(ConfigVisitor& v);
+};
+
 struct TrainConfig {
   DataConfig data;
   ModelConfig model;
@@ -51,6 +64,7 @@ struct TrainConfig {
   int epochs = 100;
   int64_t max_steps = 0;                ///< stop after this many optimizer steps, 0 = no limit
   double early_stop_vertex_loss = 0;    ///< stop when an epoch's mean L_vertex is below this (paper: 3e-4), 0 = off
+  ValidationConfig validation;
   int64_t seed = 0;
   int64_t checkpoint_every = 200;       ///< steps between "latest" checkpoints (also at every epoch end)
   int64_t log_every = 1;                ///< steps between metrics-log lines

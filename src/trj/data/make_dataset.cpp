@@ -1,5 +1,6 @@
 #include "trj/data/make_dataset.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -15,6 +16,7 @@
 #include "trj/body/body_model.hpp"
 #include "trj/body/builtin_body.hpp"
 #include "trj/body/bvh_to_smpl.hpp"
+#include "trj/body/capture_noise.hpp"
 #include "trj/body/pose_coverage.hpp"
 #include "trj/body/procedural_motion.hpp"
 #include "trj/body/rotation.hpp"
@@ -35,6 +37,13 @@ void SoftTissueConfig::visit(ConfigVisitor& v) {
   v.field("frequency", frequency, "spring natural frequency, Hz", positive());
   v.field("damping", damping, "damping ratio", nonNegative());
   v.field("amplitude", amplitude, "scale of the softness map", nonNegative());
+}
+
+void CaptureNoiseConfig::visit(ConfigVisitor& v) {
+  v.field("rotation_deg", rotation_deg, "capture-like noise: sd of each joint's rotation per frame and axis, degrees",
+          Range{0, 30});
+  v.field("translation_mm", translation_mm, "capture-like noise: sd of the root translation per frame and axis, mm",
+          Range{0, 1000});
 }
 
 void BvhClipsConfig::visit(ConfigVisitor& v) {
@@ -64,6 +73,7 @@ void BuiltinSourceConfig::visit(ConfigVisitor& v) {
   v.field("fps", fps, "frames per second", Range{1, 1000});
   v.field("variation", variation, "per-subject motion variation", nonNegative());
   v.section("soft_tissue", soft_tissue);
+  v.section("capture_noise", capture_noise);
   v.section("bvh", bvh);
   if (v.reading()) {
     auto names = builtinMotionNames();
@@ -343,6 +353,8 @@ MakeDatasetResult makeBuiltin(const MakeDatasetConfig& cfg, bool overwrite, bool
         } else {
           const int frames = j.category == "coverage" ? b.coverage_frames : b.frames;
           m = makeBuiltinMotion(j.category, frames, b.fps, j.motionSeed, b.variation, b.hold_frames);
+          if (std::find(b.categories.begin(), b.categories.end(), j.category) != b.categories.end())
+            m = withCaptureNoise(m, {b.capture_noise.rotation_deg, b.capture_noise.translation_mm}, j.motionSeed);
           name += j.category + (j.count > 1 ? "_" + std::to_string(j.index) : "");
         }
         Sequence s = makeSequence(body.model, body.softness, j.betas, m, &b.soft_tissue, RowMatrixXd());

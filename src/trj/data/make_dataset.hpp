@@ -23,6 +23,15 @@ struct SoftTissueConfig {
   void visit(ConfigVisitor& v);
 };
 
+/// Capture-like noise (body/capture_noise.hpp) on the built-in motions of
+/// `categories`; not on the evaluation sets of `test_categories`, nor on BVH clips,
+/// which are capture already. Zero (the default): none.
+struct CaptureNoiseConfig {
+  double rotation_deg = 0;    ///< per axis-angle component, joint and frame, degrees (sd)
+  double translation_mm = 0;  ///< per root translation component and frame, mm (sd)
+  void visit(ConfigVisitor& v);
+};
+
 /// Motion-capture clips driving the built-in bodies (BVH through a joint map).
 /// A clip listed under `train` is posed on the training subjects only, one under
 /// `test` on the held-out subjects only, so an evaluation clip is never trained on
@@ -64,6 +73,7 @@ struct BuiltinSourceConfig {
   double fps = 30;
   double variation = 1.0;      ///< per-subject motion variation
   SoftTissueConfig soft_tissue;
+  CaptureNoiseConfig capture_noise;
   void visit(ConfigVisitor& v);
 };
 

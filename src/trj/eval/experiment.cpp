@@ -2,7 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -31,13 +33,19 @@ void ExperimentConfig::visit(ConfigVisitor& v) {
   v.field("train_configs", train_configs, "train config files, one per method");
   v.field("names", names, "table row names, one per train config (default by method)");
   v.field("train_set", train_set, "overrides applied to every train config (key=value)");
+  v.field("step_scale", step_scale, "factor on every train config's max_steps", positive());
   v.field("per_category", per_category, "train one model per method and category");
   v.field("categories", categories, "categories (empty: all)");
   v.field("warm_start", warm_start, "warm starts 'run=source' by train config stem");
+  v.field("eval_splits", eval_splits, "splits to evaluate (test, val, train)");
   v.field("preview", preview, "render contact sheets in the evaluation");
   if (v.reading()) {
     if (dataset_config.empty()) throw InputError(v.origin(), "key 'dataset_config' is required");
     if (train_configs.empty()) throw InputError(v.origin(), "key 'train_configs' needs at least one train config");
+    if (eval_splits.empty()) throw InputError(v.origin(), "key 'eval_splits' needs at least one split");
+    for (const auto& split : eval_splits)
+      if (std::count(eval_splits.begin(), eval_splits.end(), split) > 1)
+        throw InputError(v.origin(), "key 'eval_splits' names '" + split + "' twice");
     if (!names.empty() && names.size() != train_configs.size())
       throw InputError(v.origin(), "key 'names' must have one name per train config");
     warmStartSources(*this, v.origin());  // validates
@@ -188,6 +196,10 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
       else if (!cfg.categories.empty()) overrides.push_back("data.categories=" + nlohmann::json(cfg.categories).dump());
       if (sources.count(stem)) overrides.push_back("init_from=" + nlohmann::json(checkpointOf.at(sources.at(stem))).dump());
       TrainConfig tcfg = loadTrainConfig(tc, overrides);
+      if (cfg.step_scale != 1) {
+        if (tcfg.max_steps == 0) throw InputError(origin, "key 'step_scale' needs max_steps in every train config: " + tc + " has none");
+        tcfg.max_steps = std::max<int64_t>(1, std::llround(double(tcfg.max_steps) * cfg.step_scale));
+      }
       std::string name = stem + (group.empty() ? "" : "-" + group);
       fs::path run = out / name;
       nlohmann::json tsettings = {{"config", configToJson(tcfg)}, {"dataset", dsettings}};
@@ -226,26 +238,34 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
     }
   }
 
-  // 3. Evaluation: each group's checkpoints on its own categories, one combined table.
-  std::vector<MethodResult> all;
-  for (const auto& group : groups) {
-    EvalConfig e;
-    e.dataset = (out / "data").string();
-    e.checkpoints = checkpointsByGroup[group];
-    e.categories = group.empty() ? cfg.categories : std::vector<std::string>{group};
-    e.out = (out / "results" / (group.empty() ? "all" : group)).string();
-    e.names = cfg.names;
-    e.preview = cfg.preview;
-    EvalResult r = evaluate(e, progress);
-    all.insert(all.end(), r.results.begin(), r.results.end());
-    result.eval.files.insert(result.eval.files.end(), r.files.begin(), r.files.end());
+  // 3. Evaluation: each group's checkpoints on its own categories, one combined
+  // table per split.
+  for (size_t i = 0; i < cfg.eval_splits.size(); ++i) {
+    const std::string& split = cfg.eval_splits[i];
+    const fs::path results = out / (split == "test" ? "results" : "results-" + split);
+    std::vector<MethodResult> all;
+    EvalResult splitResult;
+    for (const auto& group : groups) {
+      EvalConfig e;
+      e.dataset = (out / "data").string();
+      e.split = split;
+      e.checkpoints = checkpointsByGroup[group];
+      e.categories = group.empty() ? cfg.categories : std::vector<std::string>{group};
+      e.out = (results / (group.empty() ? "all" : group)).string();
+      e.names = cfg.names;
+      e.preview = cfg.preview;
+      EvalResult r = evaluate(e, progress);
+      all.insert(all.end(), r.results.begin(), r.results.end());
+      splitResult.files.insert(splitResult.files.end(), r.files.begin(), r.files.end());
+    }
+    auto files = writeResultTables(results.string(), all);
+    splitResult.files.insert(splitResult.files.end(), files.begin(), files.end());
+    splitResult.markdown = resultsMarkdown(all);
+    splitResult.results = all;
+    result.bySplit[split] = all;
+    if (i == 0) result.eval = splitResult;
   }
-  result.eval.results = all;
-  auto files = writeResultTables((out / "results").string(), all);
-  result.eval.files.insert(result.eval.files.end(), files.begin(), files.end());
-  result.eval.markdown = resultsMarkdown(all);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  (void)origin;
   return result;
 }
 

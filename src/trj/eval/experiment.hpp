@@ -6,7 +6,9 @@
 //
 // <out>/data/                  the dataset (trj make-dataset)
 // <out>/<train config name>[-<category>]/   one run folder per method (trj train)
-// <out>/results/               metrics.md, metrics.csv, drift.*, preview/ (trj eval)
+// <out>/results/               metrics.md, metrics.csv, drift.*, preview/ (trj eval) on the
+//                              test split
+// <out>/results-<split>/       the same on another split of eval_splits (train, val)
 #pragma once
 
 #include <map>
@@ -25,6 +27,9 @@ struct ExperimentConfig {
   std::vector<std::string> train_configs;   ///< one train config file per method
   std::vector<std::string> names;           ///< table row names, one per train config; empty: by method
   std::vector<std::string> train_set;       ///< overrides applied to every train config
+  /// Multiplies every train config's max_steps (a study's budget: 4 trains each
+  /// run four times as many steps, keeping their proportions). 1: as written.
+  double step_scale = 1;
   bool per_category = false;                ///< one model per method and category
   /// Warm starts, each "run=source" with both named by their train config's file
   /// stem: the run's model starts from the source run's best checkpoint of the same
@@ -32,12 +37,18 @@ struct ExperimentConfig {
   /// posing network starts from a trained NJF(M_t)).
   std::vector<std::string> warm_start;
   std::vector<std::string> categories;      ///< empty: every category of the dataset
+  /// The splits evaluated, in order: "test" (held-out bodies, reported) and, for
+  /// a study, "train" (the bodies it trained on) and "val" (held-out bodies for
+  /// choosing settings).
+  std::vector<std::string> eval_splits = {"test"};
   bool preview = true;
   void visit(ConfigVisitor& v);
 };
 
 struct ExperimentResult {
-  EvalResult eval;
+  EvalResult eval;  ///< the first of eval_splits
+  /// Every split of eval_splits: its rows (method x category), as in eval.results.
+  std::map<std::string, std::vector<MethodResult>> bySplit;
   std::vector<std::string> checkpoints;
   std::vector<std::string> skipped;   ///< steps skipped because they were done
   double seconds = 0;

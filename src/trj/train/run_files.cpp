@@ -45,7 +45,8 @@ RunFiles::RunFiles(const std::string& dir)
       config((fs::path(dir) / "config.json").string()),
       metrics((fs::path(dir) / "metrics.jsonl").string()),
       latest((fs::path(dir) / "checkpoints" / "latest.pt").string()),
-      best((fs::path(dir) / "checkpoints" / "best.pt").string()) {}
+      best((fs::path(dir) / "checkpoints" / "best.pt").string()),
+      validation((fs::path(dir) / "validation.jsonl").string()) {}
 
 bool openRunFolder(const RunFiles& run, bool resume, bool overwrite) {
   std::error_code ec;
@@ -57,6 +58,7 @@ bool openRunFolder(const RunFiles& run, bool resume, bool overwrite) {
                                    "--overwrite to replace it, or another --out)");
     fs::remove_all(fs::path(run.folder) / "checkpoints", ec);
     fs::remove(run.metrics, ec);
+    fs::remove(run.validation, ec);
   }
   return resuming;
 }
@@ -101,6 +103,8 @@ void saveTrainingCheckpoint(const std::string& path, TrjModel& model, torch::opt
   m["lr"] = currentLr(optimizer);
   m["elapsed"] = elapsed;
   m["first_epoch_vertex"] = s.firstEpochVertex;
+  m["best_validation"] = num(s.bestValidation);
+  m["validation_bad"] = s.validationBad;
   std::map<std::string, torch::Tensor> t{{"rng", rngState()}};
   if (s.cursor.window > 0) {
     t["state.residual"] = carried.residual;
@@ -141,6 +145,9 @@ void resumeTrainingCheckpoint(const std::string& path, TrjModel& model, torch::o
   s.epochWindows = m.at("epoch_windows");
   s.elapsedBefore = m.value("elapsed", 0.0);
   s.firstEpochVertex = m.value("first_epoch_vertex", 0.0);
+  if (m.contains("best_validation") && !m.at("best_validation").is_null())
+    s.bestValidation = m.at("best_validation").get<double>();
+  s.validationBad = m.value("validation_bad", 0);
   setLr(optimizer, m.at("lr").get<double>(), resolved.at("optim").value("lr_scale", 1.0));
   setRngState(c.tensors.at("rng"));
   if (c.tensors.count("state.residual")) carried.residual = c.tensors.at("state.residual");
@@ -158,7 +165,9 @@ void MetricsLog::write(int64_t step, int epoch, double loss, const WindowLoss& p
   nlohmann::json line = {{"step", step}, {"epoch", epoch}, {"loss", loss}, {"vertex", parts.vertex.item<double>()},
                          {"jacobian", parts.jacobian.item<double>()}, {"beta", parts.beta.item<double>()},
                          {"lr", lr}, {"time", seconds}};
-  out_ << line.dump() << "\n" << std::flush;
+  write(line);
 }
+
+void MetricsLog::write(const nlohmann::json& record) { out_ << record.dump() << "\n" << std::flush; }
 
 }  // namespace trj

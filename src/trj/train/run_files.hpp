@@ -24,6 +24,7 @@ namespace trj {
 struct RunFiles {
   explicit RunFiles(const std::string& folder);
   std::string folder, config, metrics, latest, best;
+  std::string validation;  ///< validation.jsonl (train.validation)
 };
 
 /// Everything besides the parameters and the optimizer that a checkpoint must
@@ -38,6 +39,8 @@ struct TrainingState {
   int64_t epochWindows = 0;
   double elapsedBefore = 0;                                    ///< seconds trained by earlier processes
   double firstEpochVertex = 0;                                 ///< mean L_vertex of the first epoch
+  double bestValidation = std::numeric_limits<double>::infinity();  ///< lowest validation loss so far
+  int validationBad = 0;                                       ///< validations since that one
 };
 
 /// Checks the folder for a new run (refused if it holds one, unless `overwrite`,
@@ -71,6 +74,8 @@ class MetricsLog {
   /// checkpoint) and a torn last line, so each step is logged once.
   MetricsLog(const std::string& path, bool resuming, int64_t step);
   void write(int64_t step, int epoch, double loss, const WindowLoss& parts, double lr, double seconds);
+  /// Any record with a "step" (the validation log's).
+  void write(const nlohmann::json& record);
   void close() { out_.close(); }
 
  private:

@@ -17,6 +17,7 @@
 #include "trj/train/optimizer.hpp"
 #include "trj/train/prepared_data.hpp"
 #include "trj/train/run_files.hpp"
+#include "trj/train/validation.hpp"
 
 namespace fs = std::filesystem;
 
@@ -43,6 +44,15 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
   std::vector<int> indices = selectTrainingSequences(dataset, cfg.data);
   const ModelConfig& mc = cfg.model;
   PreparedData data = prepareSequences(dataset, indices, mc, cfg.wks_cache, mc.method != Method::vertex_ode, opts.progress);
+  // Held-out sequences for validation (train.validation), ground truth positions only.
+  const bool validating = cfg.validation.every > 0;
+  PreparedData valData;
+  if (validating) {
+    DataConfig vd = cfg.data;
+    vd.split = cfg.validation.split;
+    vd.max_sequences = cfg.validation.max_sequences;
+    valData = prepareSequences(dataset, selectTrainingSequences(dataset, vd), mc, cfg.wks_cache, false, opts.progress);
+  }
 
   // Model and optimizer.
   torch::manual_seed(uint64_t(cfg.seed));
@@ -80,6 +90,7 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
   progress.tick(std::min(st.step, totalSteps));
 
   MetricsLog metrics(run.metrics, resuming, st.step);
+  MetricsLog validationLog(validating ? run.validation : std::string(), resuming && validating, st.step);
   auto previousHandler = std::signal(SIGINT, onSigint);
   g_interrupt = false;
   auto start = std::chrono::steady_clock::now();
@@ -138,6 +149,19 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
       char note[64];
       std::snprintf(note, sizeof note, "vertex %.3g", loss.vertex.item<double>());
       progress.tick(1, note);
+      if (validating && st.step % cfg.validation.every == 0) {
+        // Model selection on held-out bodies: best.pt is the lowest validation loss.
+        const double v = validationLoss(model, valData, mc.window);
+        validationLog.write({{"step", st.step}, {"val_vertex", v}});
+        if (v < st.bestValidation) {
+          st.bestValidation = v;
+          st.validationBad = 0;
+          checkpoint(run.best);
+        } else if (++st.validationBad >= cfg.validation.patience && cfg.validation.patience > 0) {
+          spdlog::info("validation: no new best in {} validations, stopping at step {}", st.validationBad, st.step);
+          stop = result.earlyStopped = true;
+        }
+      }
       if (cfg.max_steps > 0 && st.step >= cfg.max_steps) stop = true;
       if (g_interrupt) stop = result.interrupted = true;
       if (stop || st.step % cfg.checkpoint_every == 0) checkpoint(run.latest);
@@ -158,7 +182,7 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
       st.epochVertex = st.epochTotal = 0;
       st.epochWindows = 0;
       result.epochs = st.cursor.epoch;
-      const bool improved = meanVertex < st.bestLoss && cfg.optim.schedule != "cosine";
+      const bool improved = meanVertex < st.bestLoss && cfg.optim.schedule != "cosine" && !validating;
       if (improved) st.bestLoss = meanVertex;
       checkpoint(run.latest);
       if (improved) checkpoint(run.best);
@@ -169,16 +193,18 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
     }
   }
   // With a schedule that anneals to the end, the last model is the one trained for.
-  if (!result.interrupted && cfg.optim.schedule == "cosine" && st.step > 0) checkpoint(run.best);
+  if (!result.interrupted && cfg.optim.schedule == "cosine" && st.step > 0 && !validating) checkpoint(run.best);
   progress.finish();
   std::signal(SIGINT, previousHandler);
   metrics.close();
+  validationLog.close();
   result.steps = st.step;
   result.epochs = st.cursor.epoch;
   if (!fs::exists(run.best, ec) && fs::exists(run.latest, ec)) fs::copy_file(run.latest, run.best, ec);
   if (opts.plot) {
     try {
       plotMetricsLog(run.metrics, (fs::path(run.folder) / "loss.png").string());
+      if (validating) plotMetricsLog(run.validation, (fs::path(run.folder) / "validation.png").string());
     } catch (const Error& e) {
       spdlog::warn("loss curve not written: {}", e.what());
     }
