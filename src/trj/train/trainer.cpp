@@ -6,6 +6,7 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <optional>
 
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
@@ -90,7 +91,8 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
   progress.tick(std::min(st.step, totalSteps));
 
   MetricsLog metrics(run.metrics, resuming, st.step);
-  MetricsLog validationLog(validating ? run.validation : std::string(), resuming && validating, st.step);
+  std::optional<MetricsLog> validationLog;  // only when validating: no validation.jsonl otherwise
+  if (validating) validationLog.emplace(run.validation, resuming, st.step);
   auto previousHandler = std::signal(SIGINT, onSigint);
   g_interrupt = false;
   auto start = std::chrono::steady_clock::now();
@@ -152,7 +154,7 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
       if (validating && st.step % cfg.validation.every == 0) {
         // Model selection on held-out bodies: best.pt is the lowest validation loss.
         const double v = validationLoss(model, valData, mc.window);
-        validationLog.write({{"step", st.step}, {"val_vertex", v}});
+        validationLog->write({{"step", st.step}, {"val_vertex", v}});
         if (v < st.bestValidation) {
           st.bestValidation = v;
           st.validationBad = 0;
@@ -197,7 +199,7 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
   progress.finish();
   std::signal(SIGINT, previousHandler);
   metrics.close();
-  validationLog.close();
+  if (validationLog) validationLog->close();
   result.steps = st.step;
   result.epochs = st.cursor.epoch;
   if (!fs::exists(run.best, ec) && fs::exists(run.latest, ec)) fs::copy_file(run.latest, run.best, ec);
