@@ -27,14 +27,15 @@ double centredError(const Vertices& a, const Vertices& b) {
 }  // namespace
 
 TEST(GeneralModel, IsShippedWithItsMetrics) {
-  for (const char* f : {"trj.pt", "njf.pt", "metrics.md", "README.md"})
+  for (const char* f : {"trj.pt", "njf.pt", "njf-paper.pt", "metrics.md", "README.md"})
     EXPECT_TRUE(fs::exists(kModels / f)) << (kModels / f) << " is part of the repository";
 }
 
 TEST(GeneralModel, RetargetWithoutACheckpointUsesItAndKeepsTheRestPose) {
   auto dir = tempDir("cli-general-model");
   // A built-in body whose shape the general model never trained on, at its training
-  // resolution (508 faces; at 2,032 faces the rest pose moves by 1.6 cm).
+  // resolution (508 faces; at 2,032 faces the rest pose moves by 0.26 cm, 0.88 with the
+  // paper's form of f_P).
   ASSERT_EQ(runTrj("-q make-mesh body --seed 777 --faces 500 --out " + (dir / "body.obj").string()).exitCode, 0);
   for (const char* model : {"", "njf.pt"}) {
     const fs::path out = dir / (std::string("out-") + (*model ? "njf" : "default"));
@@ -49,8 +50,8 @@ TEST(GeneralModel, RetargetWithoutACheckpointUsesItAndKeepsTheRestPose) {
     ASSERT_EQ(pc.frames.size(), 40u);
     double worst = 0;
     for (const Vertices& X : pc.frames) worst = std::max(worst, centredError(X, rest.V));
-    // The acceptance bound of the identity evaluation set is 1 cm; the rest-anchored
-    // posing network gives the rest pose exactly, so what remains is TRJ's residual.
+    // The acceptance bound of the identity evaluation set is 1 cm (the shipped model
+    // gives 0.1 cm on the test bodies, models/general/metrics.md).
     EXPECT_LT(worst, 0.01) << (*model ? model : "trj.pt") << ": the rest pose moved the mesh by " << worst * 100 << " cm";
   }
 }

@@ -251,3 +251,96 @@ TEST(Model, ResidualFrameInputsReachFR) {
     EXPECT_TRUE(torch::allclose(x, y, 1e-5, 1e-6)) << input;
   }
 }
+
+// ---- f_P's bone_blend head (a departure, config/model_config.hpp) ---------------
+
+namespace {
+/// global_rotation_6d features of one joint: the first two columns of R - I.
+torch::Tensor sixD(const torch::Tensor& R) {
+  torch::Tensor D = R - torch::eye(3);
+  return torch::cat({D.select(1, 0), D.select(1, 1)});
+}
+/// The rotation by `angle` about the unit vector (x, y, z), Rodrigues.
+torch::Tensor rotation(double angle, double x, double y, double z) {
+  torch::Tensor k = torch::tensor({x, y, z}, torch::kFloat), K = torch::zeros({3, 3});
+  K[0][1] = -z, K[0][2] = y, K[1][0] = z, K[1][2] = -x, K[2][0] = -y, K[2][1] = x;
+  return torch::eye(3) + std::sin(angle) * K + (1 - std::cos(angle)) * K.matmul(K);
+}
+ModelConfig blendConfig() {
+  ModelConfig c = smallConfig(Method::njf);
+  c.pose = "global_rotation_6d";
+  c.posing_head = "bone_blend";
+  c.blend_hidden = {8};
+  return c;
+}
+}  // namespace
+
+TEST(Model, BoneBlendTurnsEachFaceWithItsJointsRotation) {
+  Fixture f(Method::njf);
+  f.config = blendConfig();
+  torch::manual_seed(5);
+  TrjModel model(f.config, 12);  // two joints besides the root
+  torch::NoGradGuard g;
+  // The MLP's part silenced (its last layer zero), the weights one-hot on joint 2
+  // (the second after the root): every face's J^P must be G_2 J0.
+  std::map<std::string, torch::Tensor> p;
+  for (const auto& item : model->named_parameters()) p[item.key()] = item.value();
+  ASSERT_TRUE(p.count("posing_blend.linear1.bias")) << "one hidden layer: linear0, linear1";
+  p.at("posing.linear2.weight").zero_(), p.at("posing.linear2.bias").zero_();
+  p.at("posing_blend.linear1.weight").zero_();
+  p.at("posing_blend.linear1.bias").zero_()[2] = 40;
+  const torch::Tensor R1 = rotation(0.7, 0, 0, 1), R2 = rotation(2.5, 0.6, 0, 0.8);
+  const torch::Tensor poses = torch::stack({torch::cat({sixD(R1), sixD(R2)}), torch::zeros({12})});
+  SequenceState s = model->startSequence(f.features);
+  const torch::Tensor JP = model->forwardWindow(f.features, poses, torch::zeros({10}), 1.0 / 30, s).posing;
+  const int64_t F = f.features.numFaces();
+  const torch::Tensor J0 = f.features.J0.view({F, 3, 3});
+  EXPECT_TRUE(torch::allclose(JP[0].view({F, 3, 3}), torch::matmul(R2, J0), 1e-4, 1e-5)) << "G_2 J0";
+  EXPECT_TRUE(torch::allclose(JP[1], f.features.J0, 0, 1e-6)) << "the rest pose: every G is I";
+  // Weights one-hot on the root: the identity, whatever the pose.
+  p.at("posing_blend.linear1.bias").zero_()[0] = 40;
+  SequenceState s2 = model->startSequence(f.features);
+  EXPECT_TRUE(torch::allclose(model->forwardWindow(f.features, poses, torch::zeros({10}), 1.0 / 30, s2).posing[0],
+                              f.features.J0, 0, 1e-5));
+}
+
+TEST(Model, BoneBlendIsOnlyWhereAskedAndTrainsItsWeights) {
+  Fixture f(Method::njf);
+  torch::manual_seed(5);
+  TrjModel plain(f.config, 12);
+  for (const auto& item : plain->named_parameters())
+    EXPECT_NE(item.key().rfind("posing_blend", 0), 0u) << "the paper's f_P has no blend weights: " << item.key();
+  f.config = blendConfig();
+  torch::manual_seed(5);
+  TrjModel model(f.config, 12);
+  torch::Tensor poses = 0.3 * torch::randn({8, 12});
+  SequenceState s = model->startSequence(f.features);
+  WindowOutput o = model->forwardWindow(f.features, poses, torch::zeros({10}), 1.0 / 30, s);
+  (o.X - 1.1 * f.features.restCentred.unsqueeze(0)).pow(2).sum().backward();
+  int blend = 0;
+  for (const auto& item : model->named_parameters())
+    if (item.key().rfind("posing_blend", 0) == 0) {
+      ++blend;
+      ASSERT_TRUE(item.value().grad().defined()) << item.key();
+      EXPECT_GT(item.value().grad().abs().sum().item<double>(), 0.0) << item.key();
+    }
+  EXPECT_EQ(blend, 4) << "two linear layers, weights and biases";
+  // Without a graph, the same values.
+  torch::NoGradGuard g;
+  SequenceState s2 = model->startSequence(f.features);
+  EXPECT_TRUE(torch::allclose(model->forwardWindow(f.features, poses, torch::zeros({10}), 1.0 / 30, s2).posing,
+                              o.posing.detach(), 1e-5, 1e-6));
+}
+
+TEST(Model, BoneBlendWithoutGlobalRotationsIsAConfigErrorNamingTheKey) {
+  const nlohmann::json j = {{"pose", "euler"}, {"posing_head", "bone_blend"}};
+  try {
+    parseConfig<ModelConfig>(j, "model.json");
+    FAIL() << "bone_blend needs global_rotation_6d";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("posing_head"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("global_rotation_6d"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(parseConfig<ModelConfig>(nlohmann::json{{"pose", "global_rotation_6d"}, {"posing_head", "bone_blend"}},
+                                           "model.json"));
+}

@@ -57,6 +57,8 @@ void ModelConfig::visit(ConfigVisitor& v) {
   v.field("jac_hidden", jac_hidden, "JacFC hidden width", Range{1, 4096});
   v.field("jac_out", jac_out, "JacFC output width", Range{1, 4096});
   v.field("posing_hidden", posing_hidden, "posing network hidden widths");
+  v.field("posing_head", posing_head, "f_P's form: mlp (paper) or bone_blend (a departure)", {"mlp", "bone_blend"});
+  v.field("blend_hidden", blend_hidden, "bone_blend's weight MLP hidden widths");
   v.field("residual_hidden", residual_hidden, "residual network hidden widths");
   v.field("vertex_ode_hidden", vertex_ode_hidden, "VertexODE hidden widths");
   v.field("beta_dims", beta_dims, "betas read by BetaFC", Range{1, 400});
@@ -82,6 +84,10 @@ void ModelConfig::visit(ConfigVisitor& v) {
   };
   checkWidths("features.face_mlp", features.face_mlp);
   checkWidths("posing_hidden", posing_hidden);
+  checkWidths("blend_hidden", blend_hidden);
+  if (v.reading() && posing_head == "bone_blend" && pose != "global_rotation_6d")
+    throw InputError(v.origin(), "key '" + v.fullKey("posing_head") + "': bone_blend reads each joint's rotation from "
+                                 "the pose and needs pose \"global_rotation_6d\", not \"" + pose + "\"");
   checkWidths("residual_hidden", residual_hidden);
   checkWidths("vertex_ode_hidden", vertex_ode_hidden);
   checkWidths("beta_predictor_hidden", beta_predictor_hidden);

@@ -71,6 +71,16 @@ struct ModelConfig {
   bool rest_anchor = false;
   int jac_hidden = 64, jac_out = 32;           ///< JacFC 9 -> 64 -> 32
   std::vector<int> posing_hidden{512, 256, 128};
+  /// f_P's form: "mlp" (the paper and the release: J^P = J0 + MLP(J0, M_t, C)) or
+  /// "bone_blend", a departure from the paper: J^P = (sum_j w_j G_j) J0 + MLP(J0, M_t, C),
+  /// with G_j joint j's rotation relative to the root in frame t (read back from the
+  /// pose, so it needs pose "global_rotation_6d"; the root's G is I) and w a softmax
+  /// over the J joints per face, computed from the face's inputs [JacFC(J0) | C] by an
+  /// MLP of blend_hidden widths. Nothing is given but the mesh: the weights are learned,
+  /// as the MLP is. A face that turns with one bone then needs no MLP at all, whatever
+  /// the other joints do (docs/method.md section 4).
+  std::string posing_head = "mlp";
+  std::vector<int> blend_hidden{128};  ///< hidden widths of bone_blend's weight MLP
   std::vector<int> residual_hidden{512, 256};
   std::vector<int> vertex_ode_hidden{512, 256, 128};
   int beta_dims = 16;          ///< betas read by BetaFC (zero-padded or cut)

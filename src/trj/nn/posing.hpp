@@ -3,7 +3,9 @@
 //   Delta J^P_t = f_P(J0, M_t, C),   J^P_t = J0 + Delta J^P_t,
 // from the rest Jacobian J0 (through JacFC), the frame's joint angles M_t and the
 // face's features C (the per-face MLP on centroid and normal, plus WKS). Every
-// frame is independent of the others.
+// frame is independent of the others. With posing_head "bone_blend" (a departure,
+// config/model_config.hpp), J0 in eq. 5 becomes (sum_j w_j G_j) J0: each face's
+// learned blend of the joints' rotations applied to its rest Jacobian.
 #pragma once
 
 #include <torch/torch.h>
@@ -27,15 +29,22 @@ class PosingNetwork {
   template <typename FaceFeatures>
   torch::Tensor forward(const MeshFeatures& mesh, const torch::Tensor& poses, Mlp& jacFC,
                         const FaceFeatures& faceFeatures) {
+    const torch::Tensor jac = jacFC->forward(mesh.J0), face = faceFeatures();  // (F, jac_out), (F, faceWidth)
     // f_P's first layer, split: the per-face part once per call, the pose part per frame.
-    return fromFirstLayer(mesh, in_.part(0, jacFC->forward(mesh.J0)) + in_.part(1, faceFeatures()) + in_.bias(), poses);
+    const torch::Tensor faceTerm = in_.part(0, jac) + in_.part(1, face) + in_.bias();
+    return fromFirstLayer(mesh, faceTerm, blend_ ? blendWeights(jac, face) : torch::Tensor(), poses);
   }
 
  private:
-  /// faceTerm: (F, h) the per-face part of the first layer's pre-activation.
-  torch::Tensor fromFirstLayer(const MeshFeatures& mesh, const torch::Tensor& faceTerm, const torch::Tensor& poses);
+  /// bone_blend's weights, (F, J): a softmax over the joints (the root first) per face.
+  torch::Tensor blendWeights(const torch::Tensor& jac, const torch::Tensor& face);
+  /// faceTerm: (F, h) the per-face part of the first layer's pre-activation;
+  /// weights: (F, J) with bone_blend, else undefined.
+  torch::Tensor fromFirstLayer(const MeshFeatures& mesh, const torch::Tensor& faceTerm, const torch::Tensor& weights,
+                               const torch::Tensor& poses);
 
   Mlp net_{nullptr};
+  Mlp blend_{nullptr};  ///< bone_blend's weight MLP, [JacFC(J0) | C] -> J logits
   SplitInput in_;
   bool restAnchor_ = false;
 };
