@@ -116,3 +116,38 @@ TEST(StudySummary, MeansOverMotionsThenMeanAndSampleSdOverSeeds) {
   const std::string csv = studyCsv(c, rows);
   EXPECT_NE(csv.find("short,\"TRJ\",test,l2v_cm,2.5,0.7071067812,2,2,3\n"), std::string::npos) << csv;
 }
+
+TEST(StudySummary, DriftByWindowIsTheMeanOverMotionsThenSeedsOfTheLastSplit) {
+  // Two seeds; walk has 3 windows, run 2 (a shorter sequence): window 2 is walk's alone.
+  auto drifting = [](const std::string& category, std::vector<double> drift) {
+    MethodResult r = row("TRJ", category, 1, 1.0);
+    r.values.windowSize = 32;
+    r.values.drift_cm = drift;
+    r.values.driftFrames.assign(drift.size(), 32);
+    return r;
+  };
+  auto run = [&](double scale) {
+    std::map<std::string, std::vector<MethodResult>> bySplit;
+    bySplit["test"] = {drifting("walk", {1 * scale, 2 * scale, 3 * scale}), drifting("run", {3 * scale, 4 * scale}),
+                       drifting("identity", {100, 100, 100, 100})};  // not a motion: not in the drift
+    bySplit["train"] = {drifting("walk", {9, 9, 9, 9, 9})};          // not the last split
+    return bySplit;
+  };
+  std::vector<StudyRow> rows = summariseCell({"short"}, {run(1), run(2)}, {"train", "test"});
+  ASSERT_EQ(rows.size(), 1u);
+  ASSERT_EQ(rows[0].drift.size(), 3u);
+  EXPECT_EQ(rows[0].driftWindow, 32);
+  EXPECT_DOUBLE_EQ(rows[0].drift[0].mean, (2 + 4) / 2.0);  // seeds: (1+3)/2 = 2, (2+6)/2 = 4
+  EXPECT_DOUBLE_EQ(rows[0].drift[1].mean, (3 + 6) / 2.0);
+  EXPECT_DOUBLE_EQ(rows[0].drift[2].mean, (3 + 6) / 2.0);  // walk alone: 3, 6
+  EXPECT_DOUBLE_EQ(rows[0].drift[2].sd, std::sqrt(4.5));
+
+  StudyConfig c = parseConfig<StudyConfig>(base(), "study.json");
+  c.seeds = {0, 1};
+  c.splits = {"train", "test"};
+  const std::string md = studyMarkdown(c, rows);
+  EXPECT_NE(md.find("by window of 32 frames"), std::string::npos) << md;
+  EXPECT_NE(md.find("| short | TRJ | 3.00 | 4.50 | 4.50 |"), std::string::npos) << md;
+  EXPECT_NE(studyCsv(c, rows).find("short,\"TRJ\",test,drift_window2_l2v_cm,4.5,2.121320344,2,3,6\n"),
+            std::string::npos);
+}

@@ -686,6 +686,40 @@ TEST(Plot, LinesAxesAndScales) {
   EXPECT_THROW(plotLines({loss}, small), InputError);
 }
 
+TEST(Plot, LegendTakesTheCornerThatHidesNoLine) {
+  // A line rising from the bottom left to the top right: the legend, at the top right
+  // by default, moves to the free top left and leaves the line's end visible.
+  PlotSeries rising{"rising", {0, 10}, {0, 10}};
+  Image img = plotLines({rising});
+  auto colourIn = [&](int x0, int x1, int y0, int y1) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x)
+        if (img.at(x, y) == kFirst) return true;
+    return false;
+  };
+  const int w = img.width, h = img.height;
+  EXPECT_TRUE(colourIn(0, w / 4, 0, h / 4));           // the legend's swatch, top left
+  EXPECT_TRUE(colourIn(w * 9 / 10, w, 0, h / 5));      // the line's end, not under a legend
+  EXPECT_FALSE(colourIn(w / 4, w / 2, h * 3 / 4, h));  // nothing at the bottom middle
+}
+
+TEST(Plot, LegendGetsRoomAboveTheDataWhenNoCornerIsFree) {
+  // Lines near the top and the bottom of the axis (0..10) cross all four corners: the
+  // y range grows upwards so that the legend sits above the top line, hiding none of it.
+  PlotSeries bottom{"bottom", {0, 10}, {0.4, 0.4}}, top{"top", {0, 10}, {9.6, 9.6}};
+  Image img = plotLines({bottom, top});
+  const int w = img.width, h = img.height;
+  int row = -1;
+  for (int y = 0; y < h && row < 0; ++y)
+    if (img.at(w / 2, y) == kSecond) row = y;
+  ASSERT_GE(row, 0);
+  EXPECT_GT(row, h / 8);  // not at the top of the plot area any more
+  bool visibleAtTheRight = false;
+  for (int y = row - 2; y <= row + 2; ++y)
+    if (img.at(w * 95 / 100, y) == kSecond) visibleAtTheRight = true;
+  EXPECT_TRUE(visibleAtTheRight);
+}
+
 TEST(Plot, MetricsLog) {
   auto dir = tempDir("plot-metrics");
   std::string log = (dir / "metrics.jsonl").string();

@@ -161,6 +161,21 @@ std::vector<StudyRow> summariseCell(const std::vector<std::string>& levels,
     }
     row.mocapL2v = perSeed(splits.back(), isMocap, l2vOf);
     row.mocapJitter = perSeed(splits.back(), isMocap, jitterOf);
+    size_t windows = 0;
+    for (const auto& run : runs) {
+      auto it = run.find(splits.back());
+      if (it == run.end()) continue;
+      for (const auto& r : it->second)
+        if (r.method == method && isMotion(r.category)) {
+          windows = std::max(windows, r.values.drift_cm.size());
+          if (!r.values.drift_cm.empty()) row.driftWindow = r.values.windowSize;
+        }
+    }
+    for (size_t k = 0; k < windows; ++k)
+      row.drift.push_back(perSeed(splits.back(), isMotion, [k](const MetricValues& m) -> std::optional<double> {
+        if (k < m.drift_cm.size()) return m.drift_cm[k];
+        return std::nullopt;
+      }));
     out.push_back(row);
   }
   return out;
@@ -208,6 +223,35 @@ std::string studyMarkdown(const StudyConfig& config, const std::vector<StudyRow>
     }
     s << "\n";
   }
+  size_t windows = 0;
+  int window = 0;
+  for (const auto& r : rows)
+    if (r.drift.size() > windows) windows = r.drift.size(), window = r.driftWindow;
+  if (windows < 2) return s.str();
+  s << "\nL2-V (cm) on the " << last << " bodies by window of " << window
+    << " frames (the error's growth along a sequence), mean over the motions and seeds:\n\n|";
+  for (const auto& f : config.factors) s << " " << f.name << " |";
+  s << " method |";
+  for (size_t k = 0; k < windows; ++k) s << " " << k << " |";
+  s << "\n|";
+  for (size_t i = 0; i < config.factors.size() + 1; ++i) s << " --- |";
+  for (size_t k = 0; k < windows; ++k) s << " ---: |";
+  s << "\n";
+  for (const auto& r : rows) {
+    s << "|";
+    for (const auto& l : r.levels) s << " " << l << " |";
+    s << " " << r.method << " |";
+    for (size_t k = 0; k < windows; ++k) {
+      if (k >= r.drift.size() || r.drift[k].n == 0) {
+        s << " - |";
+        continue;
+      }
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.2f", r.drift[k].mean);
+      s << " " << buf << " |";
+    }
+    s << "\n";
+  }
   return s.str();
 }
 
@@ -238,6 +282,9 @@ std::string studyCsv(const StudyConfig& config, const std::vector<StudyRow>& row
     if (r.mocapL2v.n) {
       line(r, config.splits.back(), "mocap_l2v_cm", r.mocapL2v);
       line(r, config.splits.back(), "mocap_jitter_ratio", r.mocapJitter);
+    }
+    for (size_t k = 0; k < r.drift.size(); ++k) {
+      line(r, config.splits.back(), "drift_window" + std::to_string(k) + "_l2v_cm", r.drift[k]);
     }
   }
   return s.str();
@@ -319,6 +366,29 @@ StudyResult runStudy(const StudyConfig& cfg, const std::string& origin, bool pro
     po.yScale = AxisScale::linear;
     writeLinePlot((out / "study.png").string(), series, po);
     result.files.push_back((out / "study.png").string());
+  }
+  // The drift: one line per cell and method, L2-V by window on the last split.
+  std::vector<PlotSeries> drift;
+  int window = 0;
+  for (const auto& r : result.rows) {
+    if (r.drift.size() < 2) continue;
+    PlotSeries p{r.method + (r.levels.empty() ? "" : " (" + joined(r.levels, ", ") + ")"), {}, {}};
+    for (size_t k = 0; k < r.drift.size(); ++k) {
+      p.x.push_back(double(k));
+      p.y.push_back(r.drift[k].n ? r.drift[k].mean : std::numeric_limits<double>::quiet_NaN());
+    }
+    drift.push_back(p);
+    window = r.driftWindow;
+  }
+  if (!drift.empty()) {
+    PlotOptions po;
+    po.title = "L2-V by window on the " + cfg.splits.back() + " bodies, mean over motions and seeds";
+    po.height = 540 + 40 * int(std::min<size_t>(drift.size(), 12));  // room for a legend of many rows
+    po.xLabel = "window (" + std::to_string(window) + " frames)";
+    po.yLabel = "L2-V (cm)";
+    po.yScale = AxisScale::linear;
+    writeLinePlot((out / "drift.png").string(), drift, po);
+    result.files.push_back((out / "drift.png").string());
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;

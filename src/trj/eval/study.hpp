@@ -6,6 +6,8 @@
 // <out>/<level>[_<level>...]/seed<k>/   one experiment per cell and seed
 // <out>/study.md, study.csv             the summary
 // <out>/study.png                       L2-V on plot_split against plot_factor's x
+// <out>/drift.png                       L2-V by window on the last split, a line per
+//                                       cell and method (the error's growth along a sequence)
 //
 // What a cell's number is: for each seed, the mean over the motions (categories
 // of the "named motions" evaluation set, tables.hpp) of a method's L2-V on a split;
@@ -70,6 +72,10 @@ struct StudyRow {
   std::map<std::string, SeedSpread> l2v;    ///< by split: mean L2-V over the motions, cm
   std::map<std::string, SeedSpread> jitter; ///< by split: mean jitter ratio over the motions
   SeedSpread mocapL2v, mocapJitter;         ///< the last split's motion capture categories
+  /// The last split's L2-V by drift window (cm): drift[k] over frames [k W, (k+1) W),
+  /// the mean over the motions that reach window k, then over the seeds.
+  std::vector<SeedSpread> drift;
+  int driftWindow = 0;                      ///< W, frames per window (0: no drift data)
 };
 
 /// Summarises `runs` (per seed, the experiment's rows by split) into one row per
@@ -78,7 +84,8 @@ std::vector<StudyRow> summariseCell(const std::vector<std::string>& levels,
                                     const std::vector<std::map<std::string, std::vector<MethodResult>>>& runs,
                                     const std::vector<std::string>& splits);
 
-/// The summary table (Markdown): a row per cell and method, "mean ± sd" cells.
+/// The summary table (Markdown): a row per cell and method, "mean ± sd" cells; then,
+/// when the rows have drift windows, the last split's L2-V by window (means).
 std::string studyMarkdown(const StudyConfig& config, const std::vector<StudyRow>& rows);
 /// Every summarised number, one line per row, split and metric, with the per-seed values.
 std::string studyCsv(const StudyConfig& config, const std::vector<StudyRow>& rows);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -124,14 +125,13 @@ bool drawable(double x, double y, bool logY) {
   return std::isfinite(x) && std::isfinite(y) && (!logY || y > 0);
 }
 
-}  // namespace
-
-Image plotLines(const std::vector<PlotSeries>& series, const PlotOptions& opt) {
-  if (opt.width < 200 || opt.height < 200 || opt.width > 8192 || opt.height > 8192)
-    throw InputError("plot", "size must be 200..8192 pixels");
-  for (const auto& s : series)
-    if (s.x.size() != s.y.size())
-      throw InputError("plot: series '" + s.name + "'", "x and y differ in length");
+// The chart, with the y range stretched upwards by `headroom` times its span (in
+// plotted units) above the data. `hiddenTotal`: how much line the legend covers (summed
+// coverage); `legendShare`: the share of the plot area's height the legend needs.
+Image render(const std::vector<PlotSeries>& series, const PlotOptions& opt, double headroom, double& hiddenTotal,
+             double& legendShare) {
+  hiddenTotal = 0;
+  legendShare = 0;
 
   // Scale and data ranges.
   bool anyPositive = false;
@@ -161,6 +161,10 @@ Image plotLines(const std::vector<PlotSeries>& series, const PlotOptions& opt) {
     xmax = 1;
     ymin = logY ? 1 : 0;
     ymax = logY ? 10 : 1;
+  }
+  if (headroom > 0 && !noData) {
+    if (logY) ymax = std::pow(10.0, std::log10(ymax) + (std::log10(ymax) - std::log10(ymin)) * headroom);
+    else ymax += (ymax > ymin ? ymax - ymin : std::max(std::fabs(ymax), 1.0)) * headroom;
   }
   const Axis ax = linearAxis(xmin, xmax, 6);
   const Axis ay = logY ? logAxis(ymin, ymax) : linearAxis(ymin, ymax, 5);
@@ -217,6 +221,7 @@ Image plotLines(const std::vector<PlotSeries>& series, const PlotOptions& opt) {
 
   // Lines, each series composited through its own coverage so joints do not darken.
   std::vector<float> cov(size_t(opt.width) * size_t(opt.height));
+  std::vector<float> inked(cov.size(), 0.0f);  // every line's coverage, for the legend's place
   const float hw = 0.9f * scale;
   for (size_t k = 0; k < series.size(); ++k) {
     const PlotSeries& s = series[k];
@@ -240,9 +245,11 @@ Image plotLines(const std::vector<PlotSeries>& series, const PlotOptions& opt) {
       ++count;
     }
     if (count) blend(img, cov, kSeriesColours[k % 10]);
+    for (size_t i = 0; i < cov.size(); ++i) inked[i] = std::max(inked[i], cov[i]);
   }
 
-  // Legend at the top right of the plot area.
+  // Legend in the corner of the plot area that hides the least of the lines (the top
+  // right on a tie).
   if (!series.empty()) {
     int lw = 0;
     std::vector<std::string> names;
@@ -256,7 +263,21 @@ Image plotLines(const std::vector<PlotSeries>& series, const PlotOptions& opt) {
     }
     const int rowH = lineH + 6 * scale, sw = 14 * scale;
     const int boxW = lw + sw + 16 * scale, boxH = int(series.size()) * rowH + 6 * scale;
-    const int bx = right - boxW - 8 * scale, by = top + 8 * scale;
+    const int corners[4][2] = {{right - boxW - 8 * scale, top + 8 * scale},
+                               {left + 8 * scale, top + 8 * scale},
+                               {right - boxW - 8 * scale, bottom - boxH - 8 * scale},
+                               {left + 8 * scale, bottom - boxH - 8 * scale}};
+    int bx = corners[0][0], by = corners[0][1];
+    double least = std::numeric_limits<double>::infinity();
+    for (const auto& c : corners) {
+      double hidden = 0;
+      for (int y = std::max(0, c[1]); y < std::min(opt.height, c[1] + boxH); ++y)
+        for (int x = std::max(0, c[0]); x < std::min(opt.width, c[0] + boxW); ++x)
+          hidden += inked[size_t(y) * size_t(opt.width) + size_t(x)];
+      if (hidden < least - 1e-6) least = hidden, bx = c[0], by = c[1];
+    }
+    hiddenTotal = least;
+    legendShare = double(boxH + 16 * scale) / ph;
     fillRect(img, bx, by, boxW, boxH, frame);
     fillRect(img, bx + 1, by + 1, boxW - 2, boxH - 2, {255, 255, 255});
     for (size_t k = 0; k < series.size(); ++k) {
@@ -265,6 +286,22 @@ Image plotLines(const std::vector<PlotSeries>& series, const PlotOptions& opt) {
       drawText(img, bx + 10 * scale + sw, y, names[k], ink, scale);
     }
   }
+  return img;
+}
+
+}  // namespace
+
+Image plotLines(const std::vector<PlotSeries>& series, const PlotOptions& opt) {
+  if (opt.width < 200 || opt.height < 200 || opt.width > 8192 || opt.height > 8192)
+    throw InputError("plot", "size must be 200..8192 pixels");
+  for (const auto& s : series)
+    if (s.x.size() != s.y.size())
+      throw InputError("plot: series '" + s.name + "'", "x and y differ in length");
+  double hidden = 0, share = 0;
+  Image img = render(series, opt, 0, hidden, share);
+  // No corner is free: make room above the data for the legend (while it leaves the
+  // lines most of the height).
+  if (hidden > 0 && share > 0 && share < 0.6) img = render(series, opt, share / (1 - share), hidden, share);
   return img;
 }
 
