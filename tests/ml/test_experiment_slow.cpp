@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <fstream>
 
+#include "support/errors.hpp"
 #include "support/files.hpp"
 #include "support/meshes.hpp"
 #include "support/tiny_configs.hpp"
@@ -90,4 +91,27 @@ TEST(Experiment, TrainsSourcesFirstWritesTheTableAndSkipsWhatIsDone) {
   EXPECT_TRUE(contains(third.skipped, "dataset"));
   EXPECT_FALSE(contains(third.skipped, "train njf"));
   EXPECT_FALSE(contains(third.skipped, "train trj"));
+}
+
+TEST(Experiment, ATrainConfigThatCannotTrainIsNamedByItsFile) {
+  // Refused only once its model exists (a parameter both frozen and scaled): the
+  // message names the experiment's config file and run, not just "train config".
+  setThreadCount(1);
+  auto dir = tempDir("experiment-bad-train");
+  writeJsonFile(dir / "data.json", tinyDatasetJson({"walk"}));
+  writeJsonFile(dir / "njf.json", test::tinyTrainJson("njf", 2, 16));
+  nlohmann::json bad = test::tinyTrainJson("trj", 2, 16);
+  bad["freeze"] = {"posing"};
+  bad["optim"]["lr_scale_prefixes"] = {"posing"};
+  bad["optim"]["lr_scale"] = 0.1;
+  writeJsonFile(dir / "bad.json", bad);
+  ExperimentConfig c;
+  c.out = (dir / "out").string();
+  c.dataset_config = (dir / "data.json").string();
+  c.train_configs = {(dir / "njf.json").string(), (dir / "bad.json").string()};
+  c.warm_start = {"bad=njf"};
+  c.preview = false;
+  const std::string message = inputErrorOf([&] { runExperiment(c, "test", false); });
+  EXPECT_NE(message.find((dir / "bad.json").string() + " (train bad)"), std::string::npos) << message;
+  EXPECT_NE(message.find("both frozen"), std::string::npos) << message;
 }

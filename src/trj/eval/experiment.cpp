@@ -220,7 +220,12 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
         opts.resume = !stale && fs::exists(run / "checkpoints" / "latest.pt", ec) && sameRunConfig(run, tcfg);
         opts.overwrite = !opts.resume;
         spdlog::info("train {}: {}", name, opts.resume ? "resuming" : "starting");
-        TrainResult r = train(tcfg, opts);
+        TrainResult r;
+        try {
+          r = train(tcfg, opts);
+        } catch (const InputError& e) {  // say which of the experiment's configs it was
+          throw InputError(tc + " (train " + name + ")", e.what());
+        }
         if (r.interrupted) throw Error(ExitCode::interrupted, "interrupted during 'train " + name + "'; run the experiment again to resume");
         markDone(marker, tsettings, {{"steps", r.steps}, {"epochs", r.epochs}, {"seconds", r.seconds},
                                      {"first_epoch_vertex_loss", r.firstEpochVertexLoss},
