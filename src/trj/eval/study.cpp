@@ -190,9 +190,24 @@ std::string studyMarkdown(const StudyConfig& config, const std::vector<StudyRow>
          std::vector<std::string> v;
          for (int x : config.seeds) v.push_back(std::to_string(x));
          return v;
-       }(), ", ") << "); jitter: prediction's over the ground truth's.\n\n|";
-  for (const auto& f : config.factors) s << " " << f.name << " |";
-  s << " method |";
+       }(), ", ") << "); jitter: prediction's over the ground truth's.\n\n";
+  // Both tables start with the cell's levels and the method.
+  auto headCells = [&] {
+    s << "|";
+    for (const auto& f : config.factors) s << " " << f.name << " |";
+    s << " method |";
+  };
+  auto rowCells = [&](const StudyRow& r) {
+    s << "|";
+    for (const auto& l : r.levels) s << " " << l << " |";
+    s << " " << r.method << " |";
+  };
+  auto fixed2 = [](double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f", x);
+    return std::string(buf);
+  };
+  headCells();
   for (const auto& split : config.splits) s << " L2-V " << split << " |";
   s << " jitter " << last << " |";
   if (mocap) s << " mocap L2-V " << last << " | mocap jitter " << last << " |";
@@ -202,9 +217,7 @@ std::string studyMarkdown(const StudyConfig& config, const std::vector<StudyRow>
   for (size_t i = 0; i < columns; ++i) s << " --- |";
   s << "\n";
   for (const auto& r : rows) {
-    s << "|";
-    for (const auto& l : r.levels) s << " " << l << " |";
-    s << " " << r.method << " |";
+    rowCells(r);
     for (const auto& split : config.splits) s << " " << meanSd(r.l2v.at(split), 2) << " |";
     s << " " << meanSd(r.jitter.at(last), 2) << " |";
     if (mocap) s << " " << meanSd(r.mocapL2v, 2) << " | " << meanSd(r.mocapJitter, 2) << " |";
@@ -216,9 +229,7 @@ std::string studyMarkdown(const StudyConfig& config, const std::vector<StudyRow>
       if (ref == rows.end() || ref->l2v.at(last).n == 0 || mine.n == 0 || ref->l2v.at(last).mean <= 0) {
         s << " - |";
       } else {
-        char buf[32];
-        std::snprintf(buf, sizeof buf, "%.2f", mine.mean / ref->l2v.at(last).mean);
-        s << " " << buf << " |";
+        s << " " << fixed2(mine.mean / ref->l2v.at(last).mean) << " |";
       }
     }
     s << "\n";
@@ -229,27 +240,17 @@ std::string studyMarkdown(const StudyConfig& config, const std::vector<StudyRow>
     if (r.drift.size() > windows) windows = r.drift.size(), window = r.driftWindow;
   if (windows < 2) return s.str();
   s << "\nL2-V (cm) on the " << last << " bodies by window of " << window
-    << " frames (the error's growth along a sequence), mean over the motions and seeds:\n\n|";
-  for (const auto& f : config.factors) s << " " << f.name << " |";
-  s << " method |";
+    << " frames (the error's growth along a sequence), mean over the motions and seeds:\n\n";
+  headCells();
   for (size_t k = 0; k < windows; ++k) s << " " << k << " |";
   s << "\n|";
   for (size_t i = 0; i < config.factors.size() + 1; ++i) s << " --- |";
   for (size_t k = 0; k < windows; ++k) s << " ---: |";
   s << "\n";
   for (const auto& r : rows) {
-    s << "|";
-    for (const auto& l : r.levels) s << " " << l << " |";
-    s << " " << r.method << " |";
-    for (size_t k = 0; k < windows; ++k) {
-      if (k >= r.drift.size() || r.drift[k].n == 0) {
-        s << " - |";
-        continue;
-      }
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%.2f", r.drift[k].mean);
-      s << " " << buf << " |";
-    }
+    rowCells(r);
+    for (size_t k = 0; k < windows; ++k)
+      s << " " << (k < r.drift.size() && r.drift[k].n ? fixed2(r.drift[k].mean) : "-") << " |";
     s << "\n";
   }
   return s.str();
