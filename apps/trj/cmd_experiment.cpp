@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "trj/config/json_config.hpp"
+#include "trj/core/subprocess.hpp"
 #include "trj/eval/experiment.hpp"
 
 namespace trj::cli {
@@ -20,7 +21,7 @@ void addExperiment(CLI::App& app, Runner& run) {
   sub->callback([&run, o] {
     run = [o] {
       const ExperimentConfig cfg = loadConfig<ExperimentConfig>(o->config, o->set, o->out);
-      ExperimentResult r = runExperiment(cfg, o->config);
+      ExperimentResult r = runExperiment(cfg, o->config, true, currentExecutable());
       std::cout << r.eval.markdown;
       spdlog::info("experiment done in {:.0f} s; tables in {}/results", r.seconds, cfg.out);
       return 0;

@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "trj/config/json_config.hpp"
+#include "trj/core/subprocess.hpp"
 #include "trj/eval/study.hpp"
 
 namespace trj::cli {
@@ -20,7 +21,7 @@ void addStudy(CLI::App& app, Runner& run) {
   sub->callback([&run, o] {
     run = [o] {
       const StudyConfig cfg = loadConfig<StudyConfig>(o->config, o->set, o->out);
-      StudyResult r = runStudy(cfg, o->config);
+      StudyResult r = runStudy(cfg, o->config, true, currentExecutable());
       std::cout << r.markdown;
       spdlog::info("study done in {:.0f} s; summary in {}/study.md", r.seconds, cfg.out);
       return 0;

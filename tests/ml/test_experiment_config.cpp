@@ -1,4 +1,4 @@
-// The experiment config's warm starts: every malformed entry is refused with the key named.
+// The experiment config: warm starts and jobs; every malformed entry is refused with the key named.
 #include <gtest/gtest.h>
 
 #include "trj/core/error.hpp"
@@ -63,4 +63,15 @@ TEST(ExperimentConfig, RowNamesNeedOnePerTrainConfig) {
   EXPECT_NE(refusal(j).find("key 'names' must have one name per train config"), std::string::npos) << refusal(j);
   j["names"] = {"TRJ", "NJF", "NJF longer"};
   EXPECT_EQ(refusal(j), "");
+}
+
+TEST(ExperimentConfig, JobsDefaultToOneAndMustBePositive) {
+  EXPECT_EQ(parseConfig<ExperimentConfig>(base(), "exp.json").jobs, 1);
+  nlohmann::json j = base();
+  j["jobs"] = 2;
+  EXPECT_EQ(parseConfig<ExperimentConfig>(j, "exp.json").jobs, 2);
+  for (const nlohmann::json bad : {nlohmann::json(0), nlohmann::json(-1), nlohmann::json("two")}) {
+    j["jobs"] = bad;
+    EXPECT_NE(refusal(j).find("key 'jobs'"), std::string::npos) << bad << ": " << refusal(j);
+  }
 }

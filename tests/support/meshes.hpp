@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <random>
@@ -75,9 +76,20 @@ inline Vertices deform(const Vertices& V) {
 
 /// A fresh empty folder under the system temp dir, named after the test.
 inline std::filesystem::path tempDir(const std::string& name) {
+  // Removed when the test process exits (keep them with TRJ_KEEP_TEST_FILES=1).
+  struct Cleanup {
+    std::vector<std::filesystem::path> dirs;
+    ~Cleanup() {
+      if (std::getenv("TRJ_KEEP_TEST_FILES")) return;
+      std::error_code ec;
+      for (const auto& d : dirs) std::filesystem::remove_all(d, ec);
+    }
+  };
+  static Cleanup cleanup;
   auto p = std::filesystem::temp_directory_path() / ("trj-test-" + name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
+  cleanup.dirs.push_back(p);
   return p;
 }
 

@@ -3,16 +3,23 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <set>
+#include <thread>
 
 #include "trj/config/train_config.hpp"
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
+#include "trj/core/progress.hpp"
+#include "trj/core/subprocess.hpp"
+#include "trj/core/threads.hpp"
 #include "trj/data/make_dataset.hpp"
 #include "trj/io/dataset.hpp"
 #include "trj/train/trainer.hpp"
@@ -39,6 +46,7 @@ void ExperimentConfig::visit(ConfigVisitor& v) {
   v.field("warm_start", warm_start, "warm starts 'run=source' by train config stem");
   v.field("eval_splits", eval_splits, "splits to evaluate (test, val, train)");
   v.field("preview", preview, "render contact sheets in the evaluation");
+  v.field("jobs", jobs, "trainings at once, each in its own process (1: in this one)", Range{1, 64});
   if (v.reading()) {
     if (dataset_config.empty()) throw InputError(v.origin(), "key 'dataset_config' is required");
     if (train_configs.empty()) throw InputError(v.origin(), "key 'train_configs' needs at least one train config");
@@ -154,9 +162,125 @@ void markDone(const fs::path& marker, const nlohmann::json& settings, const nloh
   nlohmann::json j = {{"settings", settings}, {"result", extra}};
   writeFileAtomic(marker.string(), j.dump(2) + "\n");
 }
+
+// One training of the experiment, ready to run.
+struct PreparedRun {
+  std::string group, stem, name, trainConfig;  ///< category ("" for all), config stem, run name, config file
+  TrainConfig config;                          ///< resolved, with the experiment's overrides
+  nlohmann::json settings;                     ///< what its done marker records
+  fs::path run, marker;
+  bool done = false;                           ///< finished with these settings: skip
+  TrainOptions options;
+};
+
+std::atomic<bool> g_experimentInterrupt{false};
+extern "C" void onExperimentSigint(int) { g_experimentInterrupt = true; }
+
+// Up to `jobs` trainings at once, each `trj --threads T -q train ...` with its
+// output in <folder>/<run>.log. A failure or SIGINT stops the others (they write
+// their checkpoint and exit, so the experiment resumes where each stopped) and is
+// thrown once they have ended, with the child's exit code and error line.
+class ParallelTrainer {
+ public:
+  ParallelTrainer(int jobs, std::string executable, fs::path folder)
+      : jobs_(jobs), executable_(std::move(executable)), folder_(std::move(folder)),
+        threads_(std::max(1, workerThreads() / jobs)) {
+    std::error_code ec;
+    fs::create_directories(folder_, ec);
+    if (ec) throw RuntimeFailure(folder_.string() + ": cannot create: " + ec.message());
+    g_experimentInterrupt = false;
+    previousHandler_ = std::signal(SIGINT, onExperimentSigint);
+    spdlog::info("training up to {} runs at once, {} thread{} each; their logs: {}/", jobs_, threads_,
+                 threads_ == 1 ? "" : "s", folder_.string());
+  }
+  ~ParallelTrainer() {  // unwinding from an error: stop the children at a checkpoint, leave no orphans
+    for (auto& c : running_) signalProcess(c.pid, SIGINT);
+    for (auto& c : running_) {
+      try {
+        waitProcess(c.pid);
+      } catch (const Error&) {  // already reaped: nothing to wait for
+      }
+    }
+    std::signal(SIGINT, previousHandler_);
+  }
+  bool hasSlot() const { return int(running_.size()) < jobs_ && !stopping(); }
+  bool running() const { return !running_.empty(); }
+  /// A training failed or SIGINT came: nothing more starts.
+  bool stopping() const { return failure_.has_value() || g_experimentInterrupt; }
+
+  void start(PreparedRun p) {
+    const std::string base = (folder_ / p.name).string();
+    Child c{0, base + ".config.json", base + ".result.json", base + ".log", std::move(p)};
+    writeFileAtomic(c.configFile, configToJson(c.run.config).dump(2) + "\n");
+    std::error_code ec;
+    fs::remove(c.resultFile, ec);
+    std::vector<std::string> argv = {executable_, "--threads", std::to_string(threads_), "-q", "train",
+                                     "--config", c.configFile, "--out", c.run.options.runDir,
+                                     "--result", c.resultFile, c.run.options.resume ? "--resume" : "--overwrite"};
+    c.pid = startProcess(argv, c.logFile);
+    running_.push_back(std::move(c));
+  }
+
+  /// The next training to end, with its result; nullopt when none is running.
+  /// Throws when a training failed or SIGINT came, after every child has ended.
+  std::optional<std::pair<PreparedRun, TrainResult>> next() {
+    while (!running_.empty()) {
+      if (stopping() && !forwarded_) {  // stop the others (they may not have had the SIGINT: kill -INT <pid>)
+        forwarded_ = true;
+        for (auto& c : running_) signalProcess(c.pid, SIGINT);
+      }
+      auto ended = running_.end();
+      std::optional<int> code;
+      for (auto it = running_.begin(); it != running_.end() && ended == running_.end(); ++it)
+        if ((code = pollProcess(it->pid))) ended = it;
+      if (ended == running_.end()) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        continue;
+      }
+      Child c = std::move(*ended);
+      running_.erase(ended);
+      if (*code == 0) {
+        TrainResult r = trainResultFromJson(nlohmann::json::parse(readFile(c.resultFile)), c.resultFile);
+        if (!r.interrupted) return std::make_pair(std::move(c.run), r);
+        g_experimentInterrupt = true;
+      } else if (*code == int(ExitCode::interrupted)) {  // 130: trj's code, and a shell's for a SIGINT death
+        g_experimentInterrupt = true;
+      } else if (!failure_) {
+        failure(c, *code);
+      }
+    }
+    if (failure_) throw *failure_;
+    if (g_experimentInterrupt) throw Error(ExitCode::interrupted, "interrupted while training; run the experiment again to resume");
+    return std::nullopt;
+  }
+
+ private:
+  struct Child {
+    int pid;
+    std::string configFile, resultFile, logFile;
+    PreparedRun run;
+  };
+  void failure(const Child& c, int code) {
+    std::string line = lastLineStartingWith(c.logFile, "trj: error: ");
+    line = line.empty() ? "exit code " + std::to_string(code) + " with no error line" : line.substr(12);
+    const std::string where = "train " + c.run.name + ", log " + c.logFile;
+    if (code == int(ExitCode::bad_input)) failure_ = Error(ExitCode::bad_input, c.run.trainConfig + " (" + where + "): " + line);
+    else failure_ = Error(ExitCode::runtime, where + ": " + line);
+  }
+
+  int jobs_;
+  std::string executable_;
+  fs::path folder_;
+  int threads_;
+  std::vector<Child> running_;
+  std::optional<Error> failure_;
+  bool forwarded_ = false;
+  void (*previousHandler_)(int) = nullptr;
+};
 }  // namespace
 
-ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& origin, bool progress) {
+ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& origin, bool progress,
+                               const std::string& trjExecutable) {
   auto t0 = std::chrono::steady_clock::now();
   ExperimentResult result;
   const fs::path out(cfg.out);
@@ -181,67 +305,127 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
   Dataset dataset = openDataset((out / "data").string());
   std::vector<std::string> categories = cfg.categories.empty() ? dataset.categories() : cfg.categories;
 
-  // 2. Training: every method (x every category).
+  // 2. Training: every method (x every category), each run after its warm-start
+  // source; with jobs > 1 up to `jobs` runs at once, each in a trj process.
   std::vector<std::string> groups = cfg.per_category ? categories : std::vector<std::string>{""};
-  std::map<std::string, std::vector<std::string>> checkpointsByGroup;
   const std::map<std::string, std::string> sources = warmStartSources(cfg, origin);
   const std::vector<std::string> trainOrder = trainingOrder(cfg.train_configs, sources);
-  for (const auto& group : groups) {
-    std::map<std::string, std::string> checkpointOf, markerOf;  // by config stem, this group
-    for (const auto& tc : trainOrder) {
-      const std::string stem = stemOf(tc);
-      std::vector<std::string> overrides = cfg.train_set;
-      overrides.push_back("data.dataset=" + nlohmann::json((out / "data").string()).dump());
-      if (!group.empty()) overrides.push_back("data.categories=" + nlohmann::json(std::vector<std::string>{group}).dump());
-      else if (!cfg.categories.empty()) overrides.push_back("data.categories=" + nlohmann::json(cfg.categories).dump());
-      if (sources.count(stem)) overrides.push_back("init_from=" + nlohmann::json(checkpointOf.at(sources.at(stem))).dump());
-      TrainConfig tcfg = loadTrainConfig(tc, overrides);
-      if (cfg.step_scale != 1) {
-        if (tcfg.max_steps == 0) throw InputError(origin, "key 'step_scale' needs max_steps in every train config: " + tc + " has none");
-        tcfg.max_steps = std::max<int64_t>(1, std::llround(double(tcfg.max_steps) * cfg.step_scale));
-      }
-      std::string name = stem + (group.empty() ? "" : "-" + group);
-      fs::path run = out / name;
-      nlohmann::json tsettings = {{"config", configToJson(tcfg)}, {"dataset", dsettings}};
-      // A warm-started run is stale when its source was trained again, or, for a
-      // checkpoint the config names (e.g. models/general/njf.pt), when the file changed.
-      if (sources.count(stem)) tsettings["init_from"] = nlohmann::json::parse(readFile(markerOf.at(sources.at(stem))));
-      else if (!tcfg.init_from.empty() && fs::exists(tcfg.init_from, ec)) tsettings["init_from_file"] = contentHash(tcfg.init_from);
-      fs::path marker = run / "done.json";
-      std::string checkpoint = (run / "checkpoints" / "best.pt").string();
-      if (done(marker, tsettings, normalisedTrainSettings)) {
-        result.skipped.push_back("train " + name);
-        spdlog::info("train {}: done, skipped", name);
-      } else {
-        TrainOptions opts;
-        opts.runDir = run.string();
-        opts.progress = progress;
-        bool stale = fs::exists(marker, ec);  // finished, but with other settings
-        opts.resume = !stale && fs::exists(run / "checkpoints" / "latest.pt", ec) && sameRunConfig(run, tcfg);
-        opts.overwrite = !opts.resume;
-        spdlog::info("train {}: {}", name, opts.resume ? "resuming" : "starting");
+  std::map<std::string, std::map<std::string, std::string>> checkpointOf, markerOf;  // group -> stem -> path
+
+  // A run's resolved config and the settings its done marker records; needs its
+  // warm-start source finished.
+  auto prepare = [&](const std::string& group, const std::string& tc) {
+    PreparedRun p;
+    p.group = group;
+    p.stem = stemOf(tc);
+    p.trainConfig = tc;
+    std::vector<std::string> overrides = cfg.train_set;
+    overrides.push_back("data.dataset=" + nlohmann::json((out / "data").string()).dump());
+    if (!group.empty()) overrides.push_back("data.categories=" + nlohmann::json(std::vector<std::string>{group}).dump());
+    else if (!cfg.categories.empty()) overrides.push_back("data.categories=" + nlohmann::json(cfg.categories).dump());
+    if (sources.count(p.stem)) overrides.push_back("init_from=" + nlohmann::json(checkpointOf[group].at(sources.at(p.stem))).dump());
+    p.config = loadTrainConfig(tc, overrides);
+    if (cfg.step_scale != 1) {
+      if (p.config.max_steps == 0) throw InputError(origin, "key 'step_scale' needs max_steps in every train config: " + tc + " has none");
+      p.config.max_steps = std::max<int64_t>(1, std::llround(double(p.config.max_steps) * cfg.step_scale));
+    }
+    p.name = p.stem + (group.empty() ? "" : "-" + group);
+    p.run = out / p.name;
+    p.settings = {{"config", configToJson(p.config)}, {"dataset", dsettings}};
+    // A warm-started run is stale when its source was trained again, or, for a
+    // checkpoint the config names (e.g. models/general/njf.pt), when the file changed.
+    if (sources.count(p.stem)) p.settings["init_from"] = nlohmann::json::parse(readFile(markerOf[group].at(sources.at(p.stem))));
+    else if (!p.config.init_from.empty() && fs::exists(p.config.init_from, ec)) p.settings["init_from_file"] = contentHash(p.config.init_from);
+    p.marker = p.run / "done.json";
+    p.done = done(p.marker, p.settings, normalisedTrainSettings);
+    if (!p.done) {
+      p.options.runDir = p.run.string();
+      p.options.progress = progress;
+      const bool stale = fs::exists(p.marker, ec);  // finished, but with other settings
+      p.options.resume = !stale && fs::exists(p.run / "checkpoints" / "latest.pt", ec) && sameRunConfig(p.run, p.config);
+      p.options.overwrite = !p.options.resume;
+    }
+    return p;
+  };
+  auto finished = [&](const PreparedRun& p, const TrainResult* r) {
+    if (!r) {
+      result.skipped.push_back("train " + p.name);
+      spdlog::info("train {}: done, skipped", p.name);
+    } else {
+      markDone(p.marker, p.settings, {{"steps", r->steps}, {"epochs", r->epochs}, {"seconds", r->seconds},
+                                      {"first_epoch_vertex_loss", r->firstEpochVertexLoss},
+                                      {"last_epoch_vertex_loss", r->lastEpochVertexLoss}});
+      spdlog::info("train {}: {} steps in {:.0f} s, mean vertex loss {:.3g} -> {:.3g}", p.name, r->steps, r->seconds,
+                   r->firstEpochVertexLoss, r->lastEpochVertexLoss);
+    }
+    checkpointOf[p.group][p.stem] = (p.run / "checkpoints" / "best.pt").string();
+    markerOf[p.group][p.stem] = p.marker.string();
+  };
+  auto started = [](const PreparedRun& p) {
+    spdlog::info("train {}: {}", p.name, p.options.resume ? "resuming" : "starting");
+  };
+
+  if (cfg.jobs <= 1 || trjExecutable.empty()) {
+    if (cfg.jobs > 1) spdlog::warn("jobs {}: no trj executable to run trainings with, training one at a time", cfg.jobs);
+    for (const auto& group : groups)
+      for (const auto& tc : trainOrder) {
+        const PreparedRun p = prepare(group, tc);
+        if (p.done) {
+          finished(p, nullptr);
+          continue;
+        }
+        started(p);
         TrainResult r;
         try {
-          r = train(tcfg, opts);
+          r = train(p.config, p.options);
         } catch (const InputError& e) {  // say which of the experiment's configs it was
-          throw InputError(tc + " (train " + name + ")", e.what());
+          throw InputError(tc + " (train " + p.name + ")", e.what());
         }
-        if (r.interrupted) throw Error(ExitCode::interrupted, "interrupted during 'train " + name + "'; run the experiment again to resume");
-        markDone(marker, tsettings, {{"steps", r.steps}, {"epochs", r.epochs}, {"seconds", r.seconds},
-                                     {"first_epoch_vertex_loss", r.firstEpochVertexLoss},
-                                     {"last_epoch_vertex_loss", r.lastEpochVertexLoss}});
-        spdlog::info("train {}: {} steps in {:.0f} s, mean vertex loss {:.3g} -> {:.3g}", name, r.steps, r.seconds,
-                     r.firstEpochVertexLoss, r.lastEpochVertexLoss);
+        if (r.interrupted) throw Error(ExitCode::interrupted, "interrupted during 'train " + p.name + "'; run the experiment again to resume");
+        finished(p, &r);
       }
-      checkpointOf[stem] = checkpoint;
-      markerOf[stem] = marker.string();
+  } else {
+    ParallelTrainer pool(cfg.jobs, trjExecutable, out / "jobs");
+    std::vector<std::pair<std::string, std::string>> waiting;  // (group, train config), in order
+    for (const auto& group : groups)
+      for (const auto& tc : trainOrder) waiting.emplace_back(group, tc);
+    Progress bar("train", int64_t(waiting.size()), "runs", progress);
+    while (!waiting.empty() || pool.running()) {
+      const size_t before = waiting.size();
+      // Start (or skip) every run whose source has finished, while a slot is free.
+      for (auto it = waiting.begin(); it != waiting.end() && pool.hasSlot();) {
+        const auto& [group, tc] = *it;
+        const auto source = sources.find(stemOf(tc));
+        if (source != sources.end() && !markerOf[group].count(source->second)) {
+          ++it;
+          continue;
+        }
+        PreparedRun p = prepare(group, tc);
+        it = waiting.erase(it);
+        if (p.done) {
+          finished(p, nullptr);
+          bar.tick();
+        } else {
+          started(p);
+          pool.start(std::move(p));
+        }
+      }
+      // Runs wait only for sources that are running, or for a free slot.
+      TRJ_ASSERT(pool.running() || pool.stopping() || waiting.size() < before, "experiment: no training can start");
+      if (std::optional<std::pair<PreparedRun, TrainResult>> r = pool.next()) {
+        finished(r->first, &r->second);
+        bar.tick();
+      }
     }
+    bar.finish();
+  }
+  std::map<std::string, std::vector<std::string>> checkpointsByGroup;
+  for (const auto& group : groups)
     for (const auto& tc : cfg.train_configs) {  // the rows in the configs' order
-      const std::string& checkpoint = checkpointOf.at(stemOf(tc));
+      const std::string& checkpoint = checkpointOf[group].at(stemOf(tc));
       checkpointsByGroup[group].push_back(checkpoint);
       result.checkpoints.push_back(checkpoint);
     }
-  }
 
   // 3. Evaluation: each group's checkpoints on its own categories, one combined
   // table per split.

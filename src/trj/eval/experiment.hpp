@@ -9,6 +9,8 @@
 // <out>/results/               metrics.md, metrics.csv, drift.*, preview/ (trj eval) on the
 //                              test split
 // <out>/results-<split>/       the same on another split of eval_splits (train, val)
+// <out>/jobs/<run>.log         with jobs > 1: each training's own output (its
+//                              config.json and result.json beside it)
 #pragma once
 
 #include <map>
@@ -42,6 +44,14 @@ struct ExperimentConfig {
   /// choosing settings).
   std::vector<std::string> eval_splits = {"test"};
   bool preview = true;
+  /// Trainings run at once, each in its own trj process with (this process's
+  /// threads / jobs) threads, rounded down, at least 1. Runs that warm-start wait
+  /// for their source. 1: one after another, in this process. On 2 cores, two
+  /// one-thread trainings of the demo's size do about 1.4 times the work of one
+  /// two-thread training (the matrices are too small to keep two threads busy).
+  /// A run's numbers depend on its thread count: the same config at jobs 2 on 2
+  /// threads gives what jobs 1 on 1 thread gives.
+  int jobs = 1;
   void visit(ConfigVisitor& v);
 };
 
@@ -60,7 +70,11 @@ struct ExperimentResult {
 std::map<std::string, std::string> warmStartSources(const ExperimentConfig& config, const std::string& origin);
 
 /// Runs or resumes the experiment. Relative paths inside `config` are relative to
-/// the current directory. Throws what make-dataset, train and eval throw.
-ExperimentResult runExperiment(const ExperimentConfig& config, const std::string& origin, bool progress = true);
+/// the current directory. Throws what make-dataset, train and eval throw; with
+/// jobs > 1, a failed training's error line and exit code, naming its log.
+/// `trjExecutable` is the trj binary that runs trainings when jobs > 1 (the CLI
+/// passes its own); empty: trainings run in this process whatever jobs says.
+ExperimentResult runExperiment(const ExperimentConfig& config, const std::string& origin, bool progress = true,
+                               const std::string& trjExecutable = "");
 
 }  // namespace trj

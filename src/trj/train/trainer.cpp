@@ -31,6 +31,29 @@ extern "C" void onSigint(int) { g_interrupt = true; }
 
 }  // namespace
 
+nlohmann::json trainResultToJson(const TrainResult& r) {
+  return {{"steps", r.steps}, {"epochs", r.epochs}, {"seconds", r.seconds},
+          {"first_epoch_vertex_loss", r.firstEpochVertexLoss}, {"last_epoch_vertex_loss", r.lastEpochVertexLoss},
+          {"early_stopped", r.earlyStopped}, {"interrupted", r.interrupted}, {"run_dir", r.runDir}};
+}
+
+TrainResult trainResultFromJson(const nlohmann::json& j, const std::string& origin) {
+  TrainResult r;
+  try {
+    r.steps = j.at("steps").get<int64_t>();
+    r.epochs = j.at("epochs").get<int>();
+    r.seconds = j.at("seconds").get<double>();
+    r.firstEpochVertexLoss = j.at("first_epoch_vertex_loss").get<double>();
+    r.lastEpochVertexLoss = j.at("last_epoch_vertex_loss").get<double>();
+    r.earlyStopped = j.at("early_stopped").get<bool>();
+    r.interrupted = j.at("interrupted").get<bool>();
+    r.runDir = j.at("run_dir").get<std::string>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(origin, std::string("not a training result: ") + e.what());
+  }
+  return r;
+}
+
 TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
   TrainResult result;
   result.runDir = opts.runDir;

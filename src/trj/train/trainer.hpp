@@ -39,6 +39,12 @@ struct TrainOptions {
   bool plot = true;        ///< write loss.png at the end
 };
 
+/// `result` as JSON (steps, epochs, seconds, the first and last epochs' mean vertex
+/// loss, early_stopped, interrupted, run_dir): what `trj train --result` writes.
+nlohmann::json trainResultToJson(const TrainResult& result);
+/// The inverse; throws InputError naming `origin` for a missing or mistyped key.
+TrainResult trainResultFromJson(const nlohmann::json& j, const std::string& origin);
+
 /// Trains as `config` says. Throws InputError for a bad dataset or a run folder
 /// that exists (without resume/overwrite), RuntimeFailure when a loss or gradient
 /// is non-finite (the last good checkpoint is kept and named in the message).
