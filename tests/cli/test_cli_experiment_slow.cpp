@@ -101,9 +101,16 @@ TEST(CliExperiment, RunsEndToEndWritesTheTablesAndSkipsWhatIsDone) {
   // Nothing changed: a second run trains nothing and writes the same table.
   r = runTrj("--threads 1 experiment --config " + config, 600);
   ASSERT_EQ(r.exitCode, 0) << r.err;
-  for (const char* step : {"dataset: done", "train trj: done", "train njf: done"})
+  for (const char* step : {"dataset: done", "train trj: done", "train njf: done", "eval test (all): done, skipped"})
     EXPECT_NE((r.out + r.err).find(step), std::string::npos) << step << " not reported in:\n" << r.out << r.err;
   EXPECT_EQ(readText(out / "results" / "metrics.md"), table);
+
+  // A training done again (its marker changes) is evaluated again.
+  fs::remove_all(out / "njf");
+  r = runTrj("--threads 1 experiment --config " + config, 600);
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_EQ((r.out + r.err).find("eval test (all): done"), std::string::npos) << r.err;
+  EXPECT_EQ(readText(out / "results" / "metrics.md"), table) << "the same training gives the same table";
 }
 
 TEST(CliExperiment, ConfigErrorsNameTheKeyAndExit2) {

@@ -51,6 +51,9 @@ TEST(Experiment, TrainsSourcesFirstWritesTheTableAndSkipsWhatIsDone) {
   EXPECT_TRUE(contains(second.skipped, "train trj"));
   EXPECT_TRUE(contains(second.skipped, "train njf"));
   EXPECT_EQ(second.eval.markdown, first.eval.markdown);
+  EXPECT_TRUE(contains(second.skipped, "eval test " + (dir / "out" / "results" / "all").string()))
+      << "the evaluation's results are read back from its marker";
+  EXPECT_EQ(second.eval.results.size(), first.eval.results.size());
 
   // Runs finished by an older trj, whose configs lack a key added since (it takes its
   // default), are still done: a new switch, off by default, retrains nothing.

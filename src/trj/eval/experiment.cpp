@@ -163,6 +163,57 @@ void markDone(const fs::path& marker, const nlohmann::json& settings, const nloh
   writeFileAtomic(marker.string(), j.dump(2) + "\n");
 }
 
+// Evaluation settings are compared as stored (they hold no config to re-read).
+nlohmann::json normalisedAsStored(const nlohmann::json& stored, const std::string&) { return stored; }
+
+nlohmann::json metricValuesToJson(const MetricValues& v) {
+  return {{"frames", v.frames}, {"window_size", v.windowSize}, {"l2v_cm", v.l2v_cm}, {"l2j", v.l2j},
+          {"l2n_deg", v.l2n_deg}, {"normal_samples", v.normalSamples}, {"degenerate_normals", v.degenerateNormals},
+          {"jitter_pred_cm", v.jitterPred_cm}, {"jitter_gt_cm", v.jitterGt_cm}, {"jitter_samples", v.jitterSamples},
+          {"jitter_ratio", v.jitterRatio ? nlohmann::json(*v.jitterRatio) : nlohmann::json()},
+          {"drift_cm", v.drift_cm}, {"drift_frames", v.driftFrames}};
+}
+nlohmann::json methodResultsToJson(const std::vector<MethodResult>& rows) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& r : rows)
+    j.push_back({{"method", r.method}, {"category", r.category}, {"sequences", r.sequences}, {"frames", r.frames},
+                 {"values", metricValuesToJson(r.values)}});
+  return j;
+}
+// The rows an evaluation's done marker holds; false (evaluate again) when it holds
+// none or is not in this version's layout.
+bool readMethodResults(const fs::path& marker, std::vector<MethodResult>& rows) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(readFile(marker.string())).at("result");
+    rows.clear();
+    for (const auto& r : j) {
+      MethodResult m;
+      m.method = r.at("method").get<std::string>();
+      m.category = r.at("category").get<std::string>();
+      m.sequences = r.at("sequences").get<int>();
+      m.frames = r.at("frames").get<long>();
+      const auto& v = r.at("values");
+      m.values.frames = v.at("frames").get<long>();
+      m.values.windowSize = v.at("window_size").get<int>();
+      m.values.l2v_cm = v.at("l2v_cm").get<double>();
+      m.values.l2j = v.at("l2j").get<double>();
+      m.values.l2n_deg = v.at("l2n_deg").get<double>();
+      m.values.normalSamples = v.at("normal_samples").get<long>();
+      m.values.degenerateNormals = v.at("degenerate_normals").get<long>();
+      m.values.jitterPred_cm = v.at("jitter_pred_cm").get<double>();
+      m.values.jitterGt_cm = v.at("jitter_gt_cm").get<double>();
+      m.values.jitterSamples = v.at("jitter_samples").get<long>();
+      if (!v.at("jitter_ratio").is_null()) m.values.jitterRatio = v.at("jitter_ratio").get<double>();
+      m.values.drift_cm = v.at("drift_cm").get<std::vector<double>>();
+      m.values.driftFrames = v.at("drift_frames").get<std::vector<long>>();
+      rows.push_back(std::move(m));
+    }
+    return !rows.empty();
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 // One training of the experiment, ready to run.
 struct PreparedRun {
   std::string group, stem, name, trainConfig;  ///< category ("" for all), config stem, run name, config file
@@ -443,9 +494,25 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
       e.out = (results / (group.empty() ? "all" : group)).string();
       e.names = cfg.names;
       e.preview = cfg.preview;
-      EvalResult r = evaluate(e, progress);
-      all.insert(all.end(), r.results.begin(), r.results.end());
-      splitResult.files.insert(splitResult.files.end(), r.files.begin(), r.files.end());
+      // Done when the same evaluation of the same trainings (their done markers,
+      // which change whenever a run is trained again) has finished: its results are
+      // read back from the marker, so re-summarising a study costs no evaluation.
+      nlohmann::json esettings = {{"config", configToJson(e)}, {"dataset", dsettings}, {"trainings", nlohmann::json::array()}};
+      for (const auto& tc : cfg.train_configs)
+        esettings["trainings"].push_back(nlohmann::json::parse(readFile(markerOf[group].at(stemOf(tc)))));
+      const fs::path emarker = fs::path(e.out) / "eval.done.json";
+      std::vector<MethodResult> rows;
+      if (done(emarker, esettings, normalisedAsStored) && fs::exists(fs::path(e.out) / "metrics.md", ec) &&
+          readMethodResults(emarker, rows)) {
+        result.skipped.push_back("eval " + split + " " + e.out);
+        spdlog::info("eval {} ({}): done, skipped", split, group.empty() ? "all" : group);
+      } else {
+        EvalResult r = evaluate(e, progress);
+        rows = r.results;
+        splitResult.files.insert(splitResult.files.end(), r.files.begin(), r.files.end());
+        markDone(emarker, esettings, methodResultsToJson(rows));
+      }
+      all.insert(all.end(), rows.begin(), rows.end());
     }
     auto files = writeResultTables(results.string(), all);
     splitResult.files.insert(splitResult.files.end(), files.begin(), files.end());

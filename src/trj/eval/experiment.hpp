@@ -7,7 +7,8 @@
 // <out>/data/                  the dataset (trj make-dataset)
 // <out>/<train config name>[-<category>]/   one run folder per method (trj train)
 // <out>/results/               metrics.md, metrics.csv, drift.*, preview/ (trj eval) on the
-//                              test split
+//                              test split; <group>/eval.done.json: an evaluation's
+//                              settings and results (re-running reads them back)
 // <out>/results-<split>/       the same on another split of eval_splits (train, val)
 // <out>/jobs/<run>.log         with jobs > 1: each training's own output (its
 //                              config.json and result.json beside it)
