@@ -429,8 +429,9 @@ TEST(Render, PanelsShareOneScale) {
   EXPECT_NEAR(n1, n0, 0.01 * n0);  // same mesh, same size on screen
   EXPECT_GT(n2, 3 * n0);           // twice as large: about four times the area
   // Distinct default colours per panel.
-  EXPECT_NE(panelColour(0), panelColour(1));
-  EXPECT_NE(panelColour(1), panelColour(2));
+  for (int i = 0; i < 8; ++i)
+    for (int k = i + 1; k < 8; ++k) EXPECT_NE(panelColour(i), panelColour(k)) << i << " " << k;
+  EXPECT_EQ(panelColour(8), panelColour(0));
 }
 
 TEST(Render, AnimationInputIsValidated) {

@@ -24,9 +24,10 @@ std::string panelName(const AnimatedMesh& p, size_t i) {
 }  // namespace
 
 Rgb panelColour(int i) {
-  static const Rgb kColours[6] = {{112, 154, 209}, {232, 142, 82},  {118, 184, 116},
-                                  {204, 112, 152}, {158, 138, 212}, {212, 188, 88}};
-  return kColours[((i % 6) + 6) % 6];
+  // Eight, so that the main job's ground truth and six methods all differ.
+  static const Rgb kColours[8] = {{112, 154, 209}, {232, 142, 82},  {118, 184, 116}, {204, 112, 152},
+                                  {158, 138, 212}, {212, 188, 88},  {84, 178, 176},  {166, 124, 96}};
+  return kColours[((i % 8) + 8) % 8];
 }
 
 AnimationRenderer::AnimationRenderer(std::vector<AnimatedMesh> panels, AnimationStyle style)

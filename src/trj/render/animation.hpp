@@ -34,7 +34,7 @@ struct AnimationStyle {
   int textScale = 0;              ///< font scale; 0 chooses from the panel height
 };
 
-/// A distinct colour for panel `i` (a fixed cycle of 6 hues).
+/// A distinct colour for panel `i` (a fixed cycle of 8 hues).
 Rgb panelColour(int i);
 
 /// Renders frame t of all panels into one image of numPanels * width by height.
