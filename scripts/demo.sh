@@ -5,10 +5,12 @@
 #      scripts/train-general.sh on every named motion plus pose coverage) on
 #      held-out bodies by evaluation set: the rest pose, range sweeps, the CMU clip
 #      (when ../shared/data has it) and the named motions   (trj make-dataset, trj eval)
-#   2. makes the demo dataset, trains NJF(M_t), TRJ (NJF plus its residual),
-#      NJF(M_t) with TRJ's extra steps, VertexODE, and NJF(M_t) started from the
-#      general model (its per-category fine-tune), on each motion (jump, hop, dance),
-#      evaluates them on held-out body shapes and prints the table (trj experiment)
+#   2. makes the demo dataset, trains NJF(M_t), TRJ (that NJF trained on jointly with
+#      its residual, whole sequences a step), NJF(M_t) with TRJ's extra steps (of one
+#      window, and of whole sequences: TRJ's data), VertexODE, and NJF(M_t) started
+#      from the general model (its per-category fine-tune), on each motion (jump, hop,
+#      dance), two trainings at a time, evaluates them on held-out body shapes and
+#      prints the table (trj experiment)
 #   3. retargets the built-in dance onto an unseen built-in body and a non-humanoid
 #      pawn (and onto ../shared/data's human and cow when they are there), with
 #      the dance model and previews                    (trj retarget)

@@ -48,8 +48,8 @@ struct ExperimentConfig {
   /// Trainings run at once, each in its own trj process with (this process's
   /// threads / jobs) threads, rounded down, at least 1. Runs that warm-start wait
   /// for their source. 1: one after another, in this process. On 2 cores, two
-  /// one-thread trainings of the demo's size do about 1.4 times the work of one
-  /// two-thread training (the matrices are too small to keep two threads busy).
+  /// one-thread trainings of the demo's size do about 1.1 times the work of one
+  /// two-thread training.
   /// A run's numbers depend on its thread count: the same config at jobs 2 on 2
   /// threads gives what jobs 1 on 1 thread gives.
   int jobs = 1;
