@@ -361,7 +361,15 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
   std::vector<std::string> groups = cfg.per_category ? categories : std::vector<std::string>{""};
   const std::map<std::string, std::string> sources = warmStartSources(cfg, origin);
   const std::vector<std::string> trainOrder = trainingOrder(cfg.train_configs, sources);
-  std::map<std::string, std::map<std::string, std::string>> checkpointOf, markerOf;  // group -> stem -> path
+  // The finished runs' folders, group -> config stem; a run's checkpoint and done
+  // marker are inside (checkpoints/best.pt, done.json).
+  std::map<std::string, std::map<std::string, fs::path>> finishedRun;
+  auto checkpointOf = [&](const std::string& group, const std::string& stem) {
+    return (finishedRun[group].at(stem) / "checkpoints" / "best.pt").string();
+  };
+  auto markerOf = [&](const std::string& group, const std::string& stem) {
+    return nlohmann::json::parse(readFile((finishedRun[group].at(stem) / "done.json").string()));
+  };
 
   // A run's resolved config and the settings its done marker records; needs its
   // warm-start source finished.
@@ -374,7 +382,7 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
     overrides.push_back("data.dataset=" + nlohmann::json((out / "data").string()).dump());
     if (!group.empty()) overrides.push_back("data.categories=" + nlohmann::json(std::vector<std::string>{group}).dump());
     else if (!cfg.categories.empty()) overrides.push_back("data.categories=" + nlohmann::json(cfg.categories).dump());
-    if (sources.count(p.stem)) overrides.push_back("init_from=" + nlohmann::json(checkpointOf[group].at(sources.at(p.stem))).dump());
+    if (sources.count(p.stem)) overrides.push_back("init_from=" + nlohmann::json(checkpointOf(group, sources.at(p.stem))).dump());
     p.config = loadTrainConfig(tc, overrides);
     if (cfg.step_scale != 1) {
       if (p.config.max_steps == 0) throw InputError(origin, "key 'step_scale' needs max_steps in every train config: " + tc + " has none");
@@ -385,7 +393,7 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
     p.settings = {{"config", configToJson(p.config)}, {"dataset", dsettings}};
     // A warm-started run is stale when its source was trained again, or, for a
     // checkpoint the config names (e.g. models/general/njf.pt), when the file changed.
-    if (sources.count(p.stem)) p.settings["init_from"] = nlohmann::json::parse(readFile(markerOf[group].at(sources.at(p.stem))));
+    if (sources.count(p.stem)) p.settings["init_from"] = markerOf(group, sources.at(p.stem));
     else if (!p.config.init_from.empty() && fs::exists(p.config.init_from, ec)) p.settings["init_from_file"] = contentHash(p.config.init_from);
     p.marker = p.run / "done.json";
     p.done = done(p.marker, p.settings, normalisedTrainSettings);
@@ -409,8 +417,7 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
       spdlog::info("train {}: {} steps in {:.0f} s, mean vertex loss {:.3g} -> {:.3g}", p.name, r->steps, r->seconds,
                    r->firstEpochVertexLoss, r->lastEpochVertexLoss);
     }
-    checkpointOf[p.group][p.stem] = (p.run / "checkpoints" / "best.pt").string();
-    markerOf[p.group][p.stem] = p.marker.string();
+    finishedRun[p.group][p.stem] = p.run;
   };
   auto started = [](const PreparedRun& p) {
     spdlog::info("train {}: {}", p.name, p.options.resume ? "resuming" : "starting");
@@ -447,7 +454,7 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
       for (auto it = waiting.begin(); it != waiting.end() && pool.hasSlot();) {
         const auto& [group, tc] = *it;
         const auto source = sources.find(stemOf(tc));
-        if (source != sources.end() && !markerOf[group].count(source->second)) {
+        if (source != sources.end() && !finishedRun[group].count(source->second)) {
           ++it;
           continue;
         }
@@ -473,7 +480,7 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
   std::map<std::string, std::vector<std::string>> checkpointsByGroup;
   for (const auto& group : groups)
     for (const auto& tc : cfg.train_configs) {  // the rows in the configs' order
-      const std::string& checkpoint = checkpointOf[group].at(stemOf(tc));
+      const std::string checkpoint = checkpointOf(group, stemOf(tc));
       checkpointsByGroup[group].push_back(checkpoint);
       result.checkpoints.push_back(checkpoint);
     }
@@ -499,7 +506,7 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
       // read back from the marker, so re-summarising a study costs no evaluation.
       nlohmann::json esettings = {{"config", configToJson(e)}, {"dataset", dsettings}, {"trainings", nlohmann::json::array()}};
       for (const auto& tc : cfg.train_configs)
-        esettings["trainings"].push_back(nlohmann::json::parse(readFile(markerOf[group].at(stemOf(tc)))));
+        esettings["trainings"].push_back(markerOf(group, stemOf(tc)));
       const fs::path emarker = fs::path(e.out) / "eval.done.json";
       std::vector<MethodResult> rows;
       if (done(emarker, esettings, normalisedAsStored) && fs::exists(fs::path(e.out) / "metrics.md", ec) &&
