@@ -140,7 +140,7 @@ TEST(Model, ResidualSwitchedOffLeavesThePosingJacobians) {
 
 TEST(Model, FaceChunkedEncodersAtInferenceMatchTheGraphForward) {
   // More faces than one inference chunk of the attention encoders (2,048) and more
-  // rows than one chunk of the per-frame MLPs (32,768 = 6 frames here); two
+  // rows than one chunk of the per-frame MLPs (8,192 = 1 frame here); two
   // windows so that A^R reads a carried window too.
   ModelConfig config = smallConfig(Method::trj);
   Mesh mesh = icosphere(4);  // 5,120 faces

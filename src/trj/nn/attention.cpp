@@ -31,10 +31,13 @@ torch::Tensor JacobianEncoderImpl::forward(const torch::Tensor& seq, const torch
   torch::Tensor q = q_->forward(first).view({F, H, 1, D});
   torch::Tensor k = k_->forward(tokens).view({F, W, H, D}).transpose(1, 2);  // (F, H, W, D)
   torch::Tensor v = v_->forward(tokens).view({F, W, H, D}).transpose(1, 2);
-  torch::Tensor att = torch::softmax(torch::matmul(q, k.transpose(-1, -2)) / std::sqrt(double(D)), -1);
+  // One query per face and head: the products are broadcast multiplies and sums,
+  // not F * H matrix products of one row each (LibTorch's CPU bmm loops over such
+  // tiny matrices one by one: most of a training step's attention time).
+  torch::Tensor att = torch::softmax((q * k).sum(-1) / std::sqrt(double(D)), -1);  // (F, H, W)
   bool drop = config_.dropout > 0 && (is_training() || config_.dropout_at_inference);
   if (drop) att = torch::dropout(att, config_.dropout, true);
-  torch::Tensor mixed = torch::matmul(att, v).reshape({F, H * D});  // (F, H*D)
+  torch::Tensor mixed = (att.unsqueeze(-1) * v).sum(-2).reshape({F, H * D});  // (F, H*D)
   torch::Tensor x = norm1_->forward(first + out_->forward(mixed));
   return norm2_->forward(x + ff2_->forward(torch::relu(ff1_->forward(x))));
 }

@@ -12,9 +12,12 @@
 namespace trj::chunking {
 
 /// Rows (frames x faces) per chunk of the per-frame MLPs at inference: a whole
-/// window's (32 frames, 13,776 faces, 512) activations would take 900 MB;
-/// 32,768 rows of 512 floats take 64 MB.
-constexpr int64_t kInferenceRows = 32768;
+/// window's (32 frames, 13,776 faces, 512) activations would take 900 MB; 8,192
+/// rows of 512 floats take 16 MB, small enough that the broadcast-add, ReLU and
+/// bias passes over a chunk stay in cache for the next layer's product. Measured on
+/// the 13,776-face mesh at release widths (docs/performance.md): 8,192 rows gave
+/// 17.8 frames/s on 2 threads against 16.4 with 32,768 (2,048 and 4,096: 17.1-17.2).
+constexpr int64_t kInferenceRows = 8192;
 /// Faces per chunk of the attention encoders at inference: their keys and values
 /// are (faces, frames, heads x head_dim), 113 MB each on a 13,776-face mesh.
 constexpr int64_t kInferenceFaceChunk = 2048;

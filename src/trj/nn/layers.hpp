@@ -16,8 +16,10 @@ class MlpImpl : public torch::nn::Module {
   MlpImpl(const std::vector<int64_t>& widths, double outputGain = 1.0, bool reluAtEnd = false);
   torch::Tensor forward(torch::Tensor x);
   /// Applies the layers after the first to an already-computed first-layer
-  /// pre-activation (see SplitInput): relu, then layers 1..n.
-  torch::Tensor forwardFromFirst(torch::Tensor firstPreActivation);
+  /// pre-activation (see SplitInput): relu, then layers 1..n. With consumeInput the
+  /// ReLU overwrites firstPreActivation (a temporary the caller no longer reads),
+  /// saving a copy of it.
+  torch::Tensor forwardFromFirst(torch::Tensor firstPreActivation, bool consumeInput = false);
   torch::nn::Linear first() { return layers_[0]; }
   int64_t inputWidth() const { return widths_.front(); }
 

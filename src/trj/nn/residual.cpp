@@ -52,7 +52,7 @@ torch::Tensor ResidualNetwork::forward(const torch::Tensor& JP, const torch::Ten
     const int64_t first = idx[0].item<int64_t>(), n = idx.size(0);
     torch::Tensor x = windowTerm.unsqueeze(0) + frameTerm.narrow(0, first, n).unsqueeze(1);  // (n, F, h)
     if (frameInput_ == "posing") x = x + in_.part(5, jacFC->forward(JP.narrow(0, first, n)));
-    return net_->forwardFromFirst(x);
+    return net_->forwardFromFirst(x, true);
   });  // (W, F, 9): dJ^R/dt at each frame
 
   // Euler (eq. 9): J^R_k = J^R_0 + dt * sum_{j<k} f_R(t_j), J^R_0 carried from the
