@@ -9,7 +9,7 @@ void addRetarget(CLI::App& app, Runner& run) {
   struct Opts {
     std::string config, motion, out, jointMap;
     std::vector<std::string> checkpoints, meshes, set;
-    int frames = -1;
+    int frames = -1, jobs = 0;
     bool preview = false, objSequence = false;
   };
   auto o = std::make_shared<Opts>();
@@ -30,6 +30,8 @@ void addRetarget(CLI::App& app, Runner& run) {
   sub->add_option("--out", o->out, "output folder");
   sub->add_option("--joint-map", o->jointMap, "BVH joint-name map (JSON)");
   sub->add_option("--frames", o->frames, "built-in motions: length; files: cut to this many frames");
+  sub->add_option("--jobs", o->jobs, "meshes retargeted at once, each on threads / jobs threads (many small meshes)")
+      ->check(CLI::PositiveNumber);
   sub->add_flag("--preview", o->preview, "render a contact sheet and a GIF per mesh");
   sub->add_flag("--obj-seq", o->objSequence, "also write one OBJ per frame");
   sub->add_option("--set", o->set, "override a config key (repeatable)");
@@ -46,6 +48,7 @@ void addRetarget(CLI::App& app, Runner& run) {
       if (!o->out.empty()) j["out"] = o->out;
       if (!o->jointMap.empty()) j["joint_map"] = o->jointMap;
       if (o->frames >= 0) j["frames"] = o->frames;
+      if (o->jobs > 0) j["jobs"] = o->jobs;
       if (o->preview) j["outputs"]["preview"] = true;
       if (o->objSequence) j["outputs"]["obj_sequence"] = true;
       RetargetConfig cfg = parseConfig<RetargetConfig>(j, o->config.empty() ? "retarget flags" : o->config);

@@ -465,6 +465,47 @@ TEST_F(CliRetarget, EveryMotionSourceRetargets) {
   checkOutputs(dir / "bvh" / "body", m, 21, "");
 }
 
+// --jobs: several meshes at once give what one at a time gives (to float rounding:
+// the products run on another thread count), every mesh's outputs are complete,
+// and a bad mesh among them still gives one line, exit 2 and no folder of its own.
+TEST_F(CliRetarget, JobsGiveWhatOneAtATimeGives) {
+  std::vector<Mesh> meshes{capsuleLike(), torus(12, 8), scaled(capsuleLike(), 2.0, 1.5, 1.0), icosphere(2),
+                           translated(capsuleLike(), 1.0, 2.0, 3.0)};
+  std::string args;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    const fs::path p = dir / ("m" + std::to_string(i) + ".obj");
+    writeObj(p.string(), meshes[i]);
+    args += " --mesh " + p.string();
+  }
+  const std::string common = " retarget --checkpoint " + checkpoint + " --motion walk --frames 12" + args;
+  RunResult one = runTrj("-q --threads 1" + common + " --out " + (dir / "one").string(), 300);
+  ASSERT_EQ(one.exitCode, 0) << one.err;
+  RunResult two = runTrj("-q --threads 2" + common + " --jobs 2 --out " + (dir / "two").string(), 300);
+  ASSERT_EQ(two.exitCode, 0) << two.err;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    const std::string name = "m" + std::to_string(i);
+    checkOutputs(dir / "two" / name, meshes[i], 12, "");
+    PointCache a = readPc2((dir / "one" / name / "animation.pc2").string());
+    PointCache b = readPc2((dir / "two" / name / "animation.pc2").string());
+    ASSERT_EQ(a.frames.size(), b.frames.size());
+    const double size = (meshes[i].V.colwise().maxCoeff() - meshes[i].V.colwise().minCoeff()).maxCoeff();
+    double worst = 0;
+    for (size_t t = 0; t < a.frames.size(); ++t) worst = std::max(worst, (a.frames[t] - b.frames[t]).cwiseAbs().maxCoeff());
+    EXPECT_LE(worst, 1e-5 * size) << name;
+  }
+  writeTextFile(dir / "nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
+  RunResult bad = runTrj("-q --threads 2" + common + " --mesh " + (dir / "nan.obj").string() + " --jobs 2 --out " +
+                             (dir / "bad").string(),
+                         300);
+  EXPECT_EQ(bad.exitCode, 2) << bad.err;
+  // The good meshes' log lines (-q silences bars, not the log), then one error line.
+  size_t errors = 0;
+  for (size_t p = bad.err.find("error:"); p != std::string::npos; p = bad.err.find("error:", p + 1)) ++errors;
+  EXPECT_EQ(errors, 1u) << bad.err;
+  EXPECT_NE(bad.err.find("nan.obj:2: non-finite"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "bad" / "nan"));
+}
+
 TEST_F(CliRetarget, BadMotionsGiveOneLineAndExit2) {
   std::string mesh = (dir / "body.obj").string();
   writeObj(mesh, capsuleLike());

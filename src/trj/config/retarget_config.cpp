@@ -24,6 +24,7 @@ void RetargetConfig::visit(ConfigVisitor& v) {
   v.field("global_motion", global_motion, "apply the source's root rotation and translation");
   v.field("translation", translation, "placement of each frame", {"root_anchor", "centroid"});
   v.field("wks_cache", wks_cache, "cache WKS on disk");
+  v.field("jobs", jobs, "meshes retargeted at once (each on threads / jobs threads)", Range{1, 256});
   v.section("outputs", outputs);
 }
 

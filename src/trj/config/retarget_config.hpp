@@ -37,6 +37,8 @@ struct RetargetConfig {
                                      ///< place, as the training frame does) or "centroid"
                                      ///< (the rest mesh's centroid, as the release does)
   bool wks_cache = true;
+  int jobs = 1;                      ///< meshes retargeted at once, each on threads / jobs
+                                     ///< threads (for many small meshes)
   RetargetOutputs outputs;
   void visit(ConfigVisitor& v);
 };

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -14,6 +15,11 @@ namespace fs = std::filesystem;
 
 namespace trj {
 
+std::string temporaryPathFor(const std::string& path) {
+  static std::atomic<uint64_t> counter{0};
+  return path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+}
+
 void writeFileAtomic(const std::string& path, const std::function<void(std::ostream&)>& write,
                      bool binary) {
   fs::path target(path);
@@ -22,7 +28,7 @@ void writeFileAtomic(const std::string& path, const std::function<void(std::ostr
     fs::create_directories(target.parent_path(), ec);
     if (ec) throw RuntimeFailure(path + ": cannot create folder: " + ec.message());
   }
-  std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  std::string tmp = temporaryPathFor(path);
   try {
     std::ofstream out(tmp, binary ? std::ios::binary : std::ios::out);
     if (!out) throw RuntimeFailure(path + ": cannot write: " + std::strerror(errno));

@@ -1,5 +1,5 @@
 // Writing outputs without ever leaving a half-written file or clobbering what the
-// user had: write to "<path>.tmp-<pid>" in the same folder, flush, then rename.
+// user had: write to "<path>.tmp-<pid>-<n>" in the same folder, flush, then rename.
 #pragma once
 
 #include <functional>
@@ -7,6 +7,11 @@
 #include <string>
 
 namespace trj {
+
+/// "<path>.tmp-<pid>-<n>": a temporary name beside `path`, unique within this
+/// process (n counts up) and across processes (the pid), so that threads writing
+/// at once never share one.
+std::string temporaryPathFor(const std::string& path);
 
 /// Calls `write(out)` on a temporary file beside `path`, then renames it over
 /// `path`. Creates missing parent folders. On any failure the temporary is removed

@@ -124,7 +124,7 @@ Pc2StreamWriter::Pc2StreamWriter(std::string path, int points, int frames, doubl
   std::error_code ec;
   auto parent = std::filesystem::path(path_).parent_path();
   if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-  tmp_ = path_ + ".tmp-" + std::to_string(::getpid());
+  tmp_ = temporaryPathFor(path_);
   file_ = std::fopen(tmp_.c_str(), "wb");
   if (!file_) throw RuntimeFailure(path_ + ": cannot write: " + std::strerror(errno));
   char header[32] = {};

@@ -12,6 +12,7 @@
 #include <ctime>
 #include <filesystem>
 
+#include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
 
 namespace trj {
@@ -100,7 +101,7 @@ Mp4Writer::Mp4Writer(const std::string& path, int width, int height, double fps)
   std::error_code ec;
   std::filesystem::path target(path);
   if (target.has_parent_path()) std::filesystem::create_directories(target.parent_path(), ec);
-  tmp_ = path + ".tmp-" + std::to_string(::getpid());
+  tmp_ = temporaryPathFor(path);
   char rate[32];
   std::snprintf(rate, sizeof rate, "%.6g", fps);
   std::string cmd = "ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgb24 -s " +

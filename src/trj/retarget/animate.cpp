@@ -9,7 +9,7 @@ void animate(TrjModel& model, const MeshFeatures& mesh, const torch::Tensor& pos
              double dt, const std::function<void(int64_t, const Vertices&)>& sink, const std::string& label,
              bool progress) {
   torch::NoGradGuard noGrad;
-  model->eval();
+  if (model->is_training()) model->eval();  // a read when already in eval mode: retarget's workers share the model
   const int64_t T = poses.size(0), W = model->config().window, V = mesh.numVertices();
   SequenceState state = model->startSequence(mesh);
   Progress bar(label.empty() ? "animate" : label, T, "frames", progress);

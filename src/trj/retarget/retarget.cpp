@@ -4,8 +4,12 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
+#include <exception>
 #include <filesystem>
+#include <mutex>
+#include <thread>
 
 #include "trj/body/pose_coverage.hpp"
 #include "trj/body/pose_features.hpp"
@@ -13,10 +17,12 @@
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
 #include "trj/core/glob.hpp"
+#include "trj/core/progress.hpp"
 #include "trj/core/project_file.hpp"
 #include "trj/io/gltf.hpp"
 #include "trj/io/obj.hpp"
 #include "trj/io/pc2.hpp"
+#include "trj/nn/runtime.hpp"
 #include "trj/render/animation.hpp"
 #include "trj/render/preview.hpp"
 #include "trj/retarget/animate.hpp"
@@ -146,8 +152,9 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
                                                            : Eigen::RowVector3d(0.5 * (bboxMin + bboxMax));
   double setupSeconds = seconds(t0);
 
-  std::vector<nlohmann::json> summaries;
-  for (const std::string& path : meshPaths) {
+  // One mesh, start to finish: its outputs and its summary. Safe to run for several
+  // meshes at once: the model, motion and config are only read.
+  auto retargetOne = [&](const std::string& path, bool meshProgress) -> nlohmann::json {
     auto tm = std::chrono::steady_clock::now();
     TargetMesh target = prepareTargetMesh(path, bboxMin, bboxMax);
     for (const auto& w : target.warnings) spdlog::warn("{}: {}", path, w);
@@ -175,7 +182,7 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
     fs::path dir = fs::path(cfg.out) / stem;
     std::error_code ec;
     const bool dirExisted = fs::exists(dir, ec);
-    const fs::path objTmp = dir / ("obj.tmp-" + std::to_string(::getpid()));
+    const fs::path objTmp = temporaryPathFor((dir / "obj").string());
     // On failure: no partial OBJ sequence, and no folder this run made.
     struct Cleanup {
       fs::path dir, objTmp;
@@ -221,7 +228,7 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
               }
               if (cfg.outputs.preview && t % previewEvery == 0) previewMesh.frames.push_back(out);
             },
-            "retarget " + stem, progress);
+            "retarget " + stem, meshProgress);
     double animateSeconds = seconds(ta);
     if (pc2) pc2->finish();
     if (gltf) gltf->finish();
@@ -241,7 +248,7 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
       po.contactSheet = cfg.outputs.preview_frames;
       po.gif = true;
       po.fps = mo.fps / previewEvery;
-      po.progress = progress;
+      po.progress = meshProgress;
       writePreviews(renderer, po);
       previewJson = {{"contact_sheet", (dir / "preview" / "contact_sheet.png").string()},
                      {"gif", (dir / "preview" / "preview.gif").string()}};
@@ -275,8 +282,47 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
     cleanup.armed = false;
     spdlog::info("{}: {} frames in {:.1f} s ({:.1f} frames/s) -> {}", path, T, animateSeconds,
                  T / std::max(1e-9, animateSeconds), dir.string());
-    summaries.push_back(summary);
+    return summary;
+  };
+
+  std::vector<nlohmann::json> summaries(meshPaths.size());
+  const int jobs = int(std::min<size_t>(size_t(cfg.jobs), meshPaths.size()));
+  if (jobs <= 1) {
+    for (size_t i = 0; i < meshPaths.size(); ++i) summaries[i] = retargetOne(meshPaths[i], progress);
+    return summaries;
   }
+  // Several meshes at once, each worker on threads / jobs threads (small meshes use
+  // one core better than two: their per-mesh preparation is serial and their
+  // products are small). One bar counts meshes; the first error stops the workers
+  // after their current mesh and is rethrown.
+  const int allThreads = threadCount(), perJob = std::max(1, allThreads / jobs);
+  setThreadCount(perJob);
+  spdlog::info("retarget: {} meshes, {} at a time on {} thread{} each", meshPaths.size(), jobs, perJob,
+               perJob == 1 ? "" : "s");
+  Progress bar("retarget", int64_t(meshPaths.size()), "meshes", progress);
+  std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex mutex;
+  std::vector<std::thread> workers;
+  for (int k = 0; k < jobs; ++k)
+    workers.emplace_back([&] {
+      setThreadCount(perJob);  // this thread's own OpenMP (and so OpenBLAS) team size
+      for (size_t i; !failed && (i = next++) < meshPaths.size();) {
+        try {
+          summaries[i] = retargetOne(meshPaths[i], false);
+          std::lock_guard<std::mutex> lock(mutex);
+          bar.tick(1);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(mutex);
+          if (!error) error = std::current_exception();
+          failed = true;
+        }
+      }
+    });
+  for (auto& w : workers) w.join();
+  setThreadCount(allThreads);
+  if (error) std::rethrow_exception(error);
   return summaries;
 }
 

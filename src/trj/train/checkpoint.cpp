@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
 
 namespace fs = std::filesystem;
@@ -26,7 +27,7 @@ void saveCheckpoint(const std::string& path, TrjModel& model, torch::optim::Opti
     if (t.defined()) archive.write("tensor." + k, t);
   std::error_code ec;
   fs::create_directories(fs::path(path).parent_path(), ec);
-  std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  std::string tmp = temporaryPathFor(path);
   try {
     archive.save_to(tmp);
   } catch (const c10::Error& e) {
