@@ -1,5 +1,7 @@
 #include "trj/nn/model.hpp"
 
+#include <ATen/record_function.h>
+
 #include "trj/nn/poisson_layer.hpp"
 
 namespace trj {
@@ -48,12 +50,18 @@ WindowOutput TrjModelImpl::forwardWindow(const MeshFeatures& mesh, const torch::
     out.X = vertexOde_->forward(mesh, poses, betas, dt, state.position);
   } else {
     const int64_t W = poses.size(0);
-    out.posing = posing_->forward(mesh, poses, jacFC_, [&] { return faceFeatures(mesh); });  // (W, F, 9)
+    // The scopes name each stage in a profiler trace (benchmarks/train_step_timing
+    // --trace); they cost nothing when no profiler runs.
+    {
+      RECORD_USER_SCOPE("trj::posing");
+      out.posing = posing_->forward(mesh, poses, jacFC_, [&] { return faceFeatures(mesh); });  // (W, F, 9)
+    }
     out.J = out.posing;
     if (config_.method == Method::trj && residualEnabled_) {
       out.residual = residual_->forward(out.posing, mesh.J0, jacFC_, betas, poses, dt, state.residual, state.previous);
       out.J = out.posing + out.residual;  // eq. 7
     }
+    RECORD_USER_SCOPE("trj::poisson");
     out.X = poissonSolve(out.J.view({W, mesh.numFaces(), 3, 3}), mesh.solver);  // eq. 2
   }
   state.window++;

@@ -1,5 +1,9 @@
 #include "trj/nn/residual.hpp"
 
+#include <ATen/record_function.h>
+
+#include <optional>
+
 #include "trj/nn/chunking.hpp"
 
 namespace trj {
@@ -35,10 +39,18 @@ torch::Tensor ResidualNetwork::forward(const torch::Tensor& JP, const torch::Ten
   JacobianEncoder& encR = attention_.shared ? encP_ : encR_;
   using chunking::chunked;
   using chunking::kInferenceFaceChunk;
+  std::optional<at::RecordFunction> scope;  // profiler scopes (see model.cpp)
+  auto stage = [&](const char* name) {
+    scope.reset();
+    scope.emplace(at::RecordScope::USER_SCOPE);
+    if (scope->isActive()) scope->before(name);
+  };
+  stage("trj::encoders");
   torch::Tensor EP = chunked(seqP, 0, kInferenceFaceChunk, [&](const torch::Tensor& x) { return encP_->forward(x, times); });
   torch::Tensor ER = chunked(seqR, 0, kInferenceFaceChunk, [&](const torch::Tensor& x) { return encR->forward(x, timesR); });
   if (attention_.detach) EP = EP.detach(), ER = ER.detach();
 
+  stage("trj::residual");
   // f_R (eq. 8). Its first layer, split: the per-face-and-window part once per
   // window, the time t (and the optional per-frame input) per frame.
   torch::Tensor windowTerm = in_.part(0, jacFC->forward(J0)) + in_.part(1, jacFC->forward(EP)) +

@@ -1,6 +1,7 @@
 #include "trj/nn/runtime.hpp"
 
 #include <c10/core/CPUAllocator.h>
+#include <sys/mman.h>
 
 #include <Eigen/Core>
 #include <cstdlib>
@@ -25,6 +26,7 @@ namespace {
 
 constexpr size_t kLarge = size_t(1) << 20;  // blocks from 1 MiB up are cached
 constexpr size_t kAlign = 64;
+constexpr size_t kHuge = size_t(2) << 20;  // blocks from 2 MiB up get transparent huge pages
 
 // Every block starts with a header recording its usable size, so the deleter
 // (which gets only the pointer) can return it to the right list.
@@ -62,7 +64,19 @@ class CachingCpuAllocator final : public c10::Allocator {
       }
     }
     void* raw = nullptr;
-    if (posix_memalign(&raw, kAlign, sizeof(Header) + size) != 0 || !raw) throw std::bad_alloc();
+    if (size >= kHuge) {
+      // Transparent huge pages for large blocks: first touching a 4 KiB page costs
+      // 11-15 us on these machines, so a new mesh's first window spent about 0.3 s
+      // in page faults; with 2 MiB pages that is 512 times fewer faults. The block
+      // is 2 MiB-aligned and the header sits in the last 64 bytes before the data
+      // (the data starts kAlign bytes into the mapping). Where THP is off, madvise
+      // just fails and the block stays in small pages.
+      const size_t total = (kAlign + size + kHuge - 1) / kHuge * kHuge;
+      if (posix_memalign(&raw, kHuge, total) != 0 || !raw) throw std::bad_alloc();
+      madvise(raw, total, MADV_HUGEPAGE);
+    } else if (posix_memalign(&raw, kAlign, sizeof(Header) + size) != 0 || !raw) {
+      throw std::bad_alloc();
+    }
     static_cast<Header*>(raw)->size = size;
     return static_cast<char*>(raw) + sizeof(Header);
   }
