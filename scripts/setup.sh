@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what trj needs on Debian 12, skipping what is already there.
 # Idempotent; needs root (or sudo) only when something is missing.
+# Usage: scripts/setup.sh [more Debian packages]  (scripts/bench.sh adds the peers' python3-torch)
 set -euo pipefail
 
 packages=(
@@ -9,6 +10,7 @@ packages=(
   libeigen3-dev libcli11-dev nlohmann-json3-dev libtinyobjloader-dev libspdlog-dev
   libspectra-dev libzip-dev libstb-dev
   libgtest-dev libbenchmark-dev libtinygltf-dev
+  "$@"
 )
 
 missing=()

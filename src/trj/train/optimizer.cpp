@@ -89,6 +89,11 @@ void scheduleEpoch(torch::optim::Optimizer& opt, const OptimConfig& c, double me
 void optimizerStep(TrjModel& model, torch::optim::Optimizer& optimizer, const OptimConfig& c, const torch::Tensor& loss,
                    int64_t step, const std::string& sequence, const std::string& stopped) {
   loss.backward();
+  applyGradients(model, optimizer, c, step, sequence, stopped);
+}
+
+void applyGradients(TrjModel& model, torch::optim::Optimizer& optimizer, const OptimConfig& c, int64_t step,
+                    const std::string& sequence, const std::string& stopped) {
   if (!finiteTensors(model, true))
     throw RuntimeFailure("non-finite gradient at step " + std::to_string(step) + " (sequence " + sequence + ")" + stopped);
   if (c.grad_clip > 0) torch::nn::utils::clip_grad_norm_(model->parameters(), c.grad_clip);

@@ -52,4 +52,9 @@ void scheduleEpoch(torch::optim::Optimizer& optimizer, const OptimConfig& config
 void optimizerStep(TrjModel& model, torch::optim::Optimizer& optimizer, const OptimConfig& config,
                    const torch::Tensor& loss, int64_t step, const std::string& sequence, const std::string& stopped);
 
+/// optimizerStep after its backward: the gradients' finiteness check, clipping, the
+/// Adam step and the parameters' check (the same errors).
+void applyGradients(TrjModel& model, torch::optim::Optimizer& optimizer, const OptimConfig& config, int64_t step,
+                    const std::string& sequence, const std::string& stopped);
+
 }  // namespace trj
