@@ -278,13 +278,16 @@ class Bench:
 def table(res):
     s = res["sections"]
     lines = []
+
+    def header(*columns):
+        lines.extend(["", "| " + " | ".join(columns) + " |", "|" + " --- |" * len(columns)])
+
     m = res["machine"]
     lines.append(f"trj benchmarks, {m['utc']}, {m['cpus']} CPUs ({m['cpu_model']})")
     lim = s.get("limit", {}).get("limit_fps", {})
     if "retarget" in s:
-        lines.append("")
-        lines.append("| retarget | trj frames/s | peer frames/s (huge pages) | trj / peer | limit frames/s | trj / limit | trj peak RSS | peer peak RSS |")
-        lines.append("| --- | --- | --- | --- | --- | --- | --- | --- |")
+        header("retarget", "trj frames/s", "peer frames/s (huge pages)", "trj / peer", "limit frames/s", "trj / limit",
+               "trj peak RSS", "peer peak RSS")
         for r in s["retarget"]:
             mine, peer = r["trj"]["frames_per_second"], r["peer"]["frames_per_second"]
             limit = lim.get(str(r["threads"]))
@@ -297,13 +300,14 @@ def table(res):
                          f"trj's frame ({s['limit']['gemm_gflop_per_frame']:.2f} GFLOP after the splits) at the shapes' "
                          f"best rates: {s['limit']['limit_fps'][str(p['threads'])]:.1f} frames/s")
     if "train" in s:
-        lines.append("")
-        lines.append("| training step (32 frames, release sizes) | trj s/step | peer s/step (huge pages) | peer / trj | trj peak RSS | peer peak RSS |")
-        lines.append("| --- | --- | --- | --- | --- | --- |")
+        header("training step (32 frames, release sizes)", "trj s/step (mean, best)", "peer s/step (huge pages; mean, best)",
+               "peer / trj (mean; best)", "trj peak RSS", "peer peak RSS")
         for r in s["train"]:
             a, b = r["trj"]["result"], r["peer"]["result"]
             ta, tb = a["seconds_per_step"]["mean"], b["seconds_per_step"]["mean"]
-            lines.append(f"| {a['faces']} faces, {r['threads']} thread(s) | {ta:.3f} | {tb:.3f} | {tb / ta:.2f}x | "
+            ma, mb = a["seconds_per_step"]["min"], b["seconds_per_step"]["min"]
+            lines.append(f"| {a['faces']} faces, {r['threads']} thread(s) | {ta:.3f}, {ma:.3f} | {tb:.3f}, {mb:.3f} | "
+                         f"{tb / ta:.2f}x; {mb / ma:.2f}x | "
                          f"{r['trj']['peak_rss_mib']:.0f} MiB | {r['peer']['peak_rss_mib']:.0f} MiB |")
     if "memory" in s:
         ks = sorted(s["memory"], key=int)
