@@ -4,7 +4,7 @@ project(trj VERSION 0.1.0 LANGUAGES CXX)
 # trj: motion transfer onto unrigged meshes with Temporal Residual Jacobians.
 # Two libraries keep LibTorch out of the geometry:
 #   trj_base  core, geometry, io, body, render, config  (Eigen only, fast to compile)
-#   trj_ml    nn, train, retarget, eval                 (LibTorch, precompiled header)
+#   trj_ml    nn, train, retarget, eval, dist                (LibTorch, precompiled header)
 # Sources are globbed per folder so that adding a file never needs a CMake edit.
 
 set(CMAKE_CXX_STANDARD 17)
@@ -43,7 +43,7 @@ target_link_libraries(trj_base PUBLIC trj::eigen trj::json trj::spdlog
 set_target_properties(trj_base PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # ---- trj_ml: the networks, training, retargeting, evaluation ------------------
-set(TRJ_ML_DIRS nn train retarget eval)
+set(TRJ_ML_DIRS nn train retarget eval dist)
 set(TRJ_ML_SOURCES)
 foreach(dir ${TRJ_ML_DIRS})
   file(GLOB_RECURSE _s CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/trj/${dir}/*.cpp)

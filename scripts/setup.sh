@@ -9,7 +9,7 @@ packages=(
   libtorch-dev libopenblas0-openmp
   libeigen3-dev libcli11-dev nlohmann-json3-dev libtinyobjloader-dev libspdlog-dev
   libspectra-dev libzip-dev libstb-dev
-  libgtest-dev libbenchmark-dev libtinygltf-dev
+  libgtest-dev libbenchmark-dev libtinygltf-dev libgloo-dev
   "$@"
 )
 
