@@ -68,9 +68,8 @@ class CachingCpuAllocator final : public c10::Allocator {
       // Transparent huge pages for large blocks: first touching a 4 KiB page costs
       // 11-15 us on these machines, so a new mesh's first window spent about 0.3 s
       // in page faults; with 2 MiB pages that is 512 times fewer faults. The block
-      // is 2 MiB-aligned and the header sits in the last 64 bytes before the data
-      // (the data starts kAlign bytes into the mapping). Where THP is off, madvise
-      // just fails and the block stays in small pages.
+      // is 2 MiB-aligned, its header in its first kAlign bytes and the data after
+      // them. Where THP is off, madvise just fails and the block keeps small pages.
       const size_t total = (kAlign + size + kHuge - 1) / kHuge * kHuge;
       if (posix_memalign(&raw, kHuge, total) != 0 || !raw) throw std::bad_alloc();
       madvise(raw, total, MADV_HUGEPAGE);
