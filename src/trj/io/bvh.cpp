@@ -51,8 +51,6 @@ int channelAxis(BvhChannel c) { return int(c) % 3; }
 
 namespace {
 
-bool isRotation(BvhChannel c) { return isRotationChannel(c); }
-
 bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
 
 bool iequals(std::string_view a, std::string_view b) {
