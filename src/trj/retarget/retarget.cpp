@@ -296,7 +296,11 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
   // products are small). One bar counts meshes; the first error stops the workers
   // after their current mesh and is rethrown.
   const int allThreads = threadCount(), perJob = std::max(1, allThreads / jobs);
-  setThreadCount(perJob);
+  setThreadCount(perJob);  // Eigen's and the Poisson solves' share too (process-wide)
+  struct Restore {
+    int n;
+    ~Restore() { setThreadCount(n); }
+  } restore{allThreads};
   spdlog::info("retarget: {} meshes, {} at a time on {} thread{} each", meshPaths.size(), jobs, perJob,
                perJob == 1 ? "" : "s");
   Progress bar("retarget", int64_t(meshPaths.size()), "meshes", progress);
@@ -307,7 +311,7 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
   std::vector<std::thread> workers;
   for (int k = 0; k < jobs; ++k)
     workers.emplace_back([&] {
-      setThreadCount(perJob);  // this thread's own OpenMP (and so OpenBLAS) team size
+      at::set_num_threads(perJob);  // this thread's own OpenMP (and so OpenBLAS) team size
       for (size_t i; !failed && (i = next++) < meshPaths.size();) {
         try {
           summaries[i] = retargetOne(meshPaths[i], false);
@@ -321,7 +325,6 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
       }
     });
   for (auto& w : workers) w.join();
-  setThreadCount(allThreads);
   if (error) std::rethrow_exception(error);
   return summaries;
 }

@@ -42,7 +42,9 @@ CheckpointChoice chooseCheckpoint(const std::vector<std::string>& candidates, co
 /// Runs the whole retarget and returns one summary per mesh. Throws InputError for
 /// unreadable inputs (checkpoint, motion, meshes: the first bad mesh stops the run
 /// before any output is written for it), RuntimeFailure for failures while solving
-/// or writing. Outputs are written atomically.
+/// or writing. Outputs are written atomically. With config.jobs > 1, that many meshes
+/// are retargeted at once, each on threads / jobs threads; the first error lets the
+/// meshes already under way finish, starts no other, and is then thrown.
 std::vector<nlohmann::json> retarget(const RetargetConfig& config, bool progress = true);
 
 }  // namespace trj
