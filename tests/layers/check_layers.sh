@@ -11,7 +11,7 @@ declare -A rank=(
   [config]=1 [geometry]=1
   [io]=2
   [body]=3
-  [nn]=4 [render]=4 [data]=4
+  [nn]=4 [render]=4 [data]=4 [dist]=4
   [train]=5
   [retarget]=6
   [eval]=7
