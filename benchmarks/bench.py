@@ -338,6 +338,9 @@ def table(res):
     collect(s)
     if shares:
         lines.append(f"other processes' CPU share during the runs: at most {max(shares):.0%}")
+        if max(shares) > 0.1:
+            lines.append("warning: other processes used more than 10% of the CPU during a measurement: "
+                         "these figures are not ones to quote (run on an idle machine)")
     return "\n".join(lines)
 
 
