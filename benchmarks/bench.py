@@ -218,8 +218,13 @@ class Bench:
 
     def section_memory(self):
         t = max(self.a.threads)
+        # The short run is the retarget section's at the same threads, when it ran.
+        done = {r["threads"]: r["trj"] for r in self.results["sections"].get("retarget", [])}
         out = {}
         for frames in (self.a.frames, self.a.long_frames):
+            if frames == self.a.frames and t in done:
+                out[str(frames)] = done[t]
+                continue
             self.say(f"memory: trj retarget, {frames} frames, {t} thread(s)")
             out[str(frames)] = self.retarget(t, frames)
         return out
