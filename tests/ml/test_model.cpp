@@ -133,7 +133,10 @@ TEST(Model, ResidualSwitchedOffLeavesThePosingJacobians) {
   SequenceState off = model->startSequence(f.features);
   WindowOutput posing = model->forwardWindow(f.features, poses, betas, 0.1, off);
   EXPECT_FALSE(posing.residual.defined());
-  EXPECT_TRUE(torch::allclose(posing.J, full.posing));   // J = J^P
+  // J = J^P, to rounding: the first window a model computes differs from later ones
+  // by about an ulp of J's entries (about 1) in some products, so entries that are
+  // near zero need the absolute tolerance.
+  EXPECT_TRUE(torch::allclose(posing.J, full.posing, 1e-5, 1e-6));
   EXPECT_TRUE(torch::allclose(posing.J, full.J - full.residual, 1e-5, 1e-6));
   EXPECT_FALSE(torch::allclose(posing.J, full.J));       // the residual did something
 }

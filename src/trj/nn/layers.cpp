@@ -22,14 +22,20 @@ MlpImpl::MlpImpl(const std::vector<int64_t>& widths, double outputGain, bool rel
 torch::Tensor MlpImpl::forward(torch::Tensor x) { return forwardFromFirst(layers_[0]->forward(x), true); }
 
 torch::Tensor MlpImpl::forwardFromFirst(torch::Tensor h, bool consumeInput) {
-  // ReLU in place on pre-activations nothing else holds (the layers' outputs, and the
-  // input when the caller hands it over): their own backward does not read them and
-  // ReLU's backward reads its output, so no second copy of the (rows, width)
-  // activations is made. Autograd's version counters refuse the call should that
-  // ever stop being true.
-  for (size_t i = 1; i < layers_.size(); ++i) h = layers_[i]->forward(i == 1 && !consumeInput ? torch::relu(h) : torch::relu_(h));
-  if (!reluAtEnd_) return h;
-  return layers_.size() == 1 && !consumeInput ? torch::relu(h) : torch::relu_(h);
+  if (layers_.size() == 1 && !reluAtEnd_) return h;
+  return forwardFromActivated(consumeInput ? torch::relu_(h) : torch::relu(h));
+}
+
+torch::Tensor MlpImpl::forwardFromActivated(torch::Tensor h) {
+  // ReLU in place on pre-activations nothing else holds (the layers' outputs): their
+  // own backward does not read them and ReLU's backward reads its output, so no
+  // second copy of the (rows, width) activations is made. Autograd's version
+  // counters refuse the call should that ever stop being true.
+  for (size_t i = 1; i < layers_.size(); ++i) {
+    h = layers_[i]->forward(h);
+    if (i + 1 < layers_.size() || reluAtEnd_) h = torch::relu_(h);
+  }
+  return h;
 }
 
 SplitInput::SplitInput(torch::nn::Linear layer, std::vector<int64_t> slices)

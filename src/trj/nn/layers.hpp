@@ -20,6 +20,9 @@ class MlpImpl : public torch::nn::Module {
   /// ReLU overwrites firstPreActivation (a temporary the caller no longer reads),
   /// saving a copy of it.
   torch::Tensor forwardFromFirst(torch::Tensor firstPreActivation, bool consumeInput = false);
+  /// Applies layers 1..n to the first layer's activation (after its ReLU, e.g.
+  /// broadcastAddRelu's output, nn/fused.hpp).
+  torch::Tensor forwardFromActivated(torch::Tensor firstActivation);
   torch::nn::Linear first() { return layers_[0]; }
   int64_t inputWidth() const { return widths_.front(); }
 

@@ -2,6 +2,7 @@
 
 #include "trj/core/error.hpp"
 #include "trj/nn/chunking.hpp"
+#include "trj/nn/fused.hpp"
 
 namespace trj {
 
@@ -50,7 +51,7 @@ torch::Tensor PosingNetwork::fromFirstLayer(const MeshFeatures& mesh, const torc
   torch::Tensor perFrame = in_.part(2, poses);  // (W, h)
   if (weights.defined()) perFrame = torch::cat({perFrame, poses}, 1);
   return chunking::chunked(perFrame, 0, chunking::framesPerChunk(F), [&](const torch::Tensor& chunk) {
-    torch::Tensor delta = net_->forwardFromFirst(faceTerm.unsqueeze(0) + chunk.narrow(1, 0, h).unsqueeze(1), true);
+    torch::Tensor delta = net_->forwardFromActivated(broadcastAddRelu(faceTerm, chunk.narrow(1, 0, h)));
     if (restDelta.defined()) delta = delta - restDelta.unsqueeze(0);
     if (!weights.defined()) return mesh.J0 + delta;  // eq. 5: J^P = J0 + Delta
     // bone_blend: (sum_j w_fj G_j) J0_f per frame and face, J row-major (J[d][c] = dx_d / dp_c).

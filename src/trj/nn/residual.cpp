@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "trj/nn/chunking.hpp"
+#include "trj/nn/fused.hpp"
 
 namespace trj {
 
@@ -62,8 +63,9 @@ torch::Tensor ResidualNetwork::forward(const torch::Tensor& JP, const torch::Ten
   const torch::Tensor frames = torch::arange(W, torch::kLong);
   torch::Tensor rate = chunked(frames, 0, chunking::framesPerChunk(F), [&](const torch::Tensor& idx) {
     const int64_t first = idx[0].item<int64_t>(), n = idx.size(0);
+    if (frameInput_ != "posing") return net_->forwardFromActivated(broadcastAddRelu(windowTerm, frameTerm.narrow(0, first, n)));
     torch::Tensor x = windowTerm.unsqueeze(0) + frameTerm.narrow(0, first, n).unsqueeze(1);  // (n, F, h)
-    if (frameInput_ == "posing") x = x + in_.part(5, jacFC->forward(JP.narrow(0, first, n)));
+    x = x + in_.part(5, jacFC->forward(JP.narrow(0, first, n)));
     return net_->forwardFromFirst(x, true);
   });  // (W, F, 9): dJ^R/dt at each frame
 

@@ -1,6 +1,7 @@
 #include "trj/nn/vertex_ode.hpp"
 
 #include "trj/nn/chunking.hpp"
+#include "trj/nn/fused.hpp"
 
 namespace trj {
 
@@ -26,7 +27,7 @@ torch::Tensor VertexOde::forward(const MeshFeatures& mesh, const torch::Tensor& 
   torch::Tensor frameTerm = in_.part(3, poses) + in_.part(4, t);                  // (W, h)
   torch::Tensor velocity =
       chunking::chunked(frameTerm, 0, chunking::framesPerChunk(vertexTerm.size(0)), [&](const torch::Tensor& fr) {
-        return net_->forwardFromFirst(vertexTerm.unsqueeze(0) + fr.unsqueeze(1), true);
+        return net_->forwardFromActivated(broadcastAddRelu(vertexTerm, fr));
       });  // (W, V, 3)
   // Euler: X_k = X_0 + dt * sum_{j<k} v_j.
   torch::Tensor steps = torch::cumsum(velocity, 0) - velocity;
