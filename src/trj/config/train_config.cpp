@@ -33,6 +33,11 @@ void ValidationConfig::visit(ConfigVisitor& v) {
   v.field("max_sequences", max_sequences, "validate on at most this many sequences (0: all)", nonNegative());
 }
 
+void DistributedConfig::visit(ConfigVisitor& v) {
+  v.field("timeout_seconds", timeout_seconds, "seconds a rank waits for the others before it stops", Range{1, 86400});
+  v.field("bucket_mib", bucket_mib, "MiB of gradients per all-reduce call", Range{0.001, 4096});
+}
+
 void TrainConfig::visit(ConfigVisitor& v) {
   v.section("data", data);
   v.section("model", model);
@@ -46,6 +51,8 @@ void TrainConfig::visit(ConfigVisitor& v) {
   v.field("checkpoint_every", checkpoint_every, "steps between checkpoints", Range{1, 1e12});
   v.field("log_every", log_every, "steps between metrics-log lines", Range{1, 1e12});
   v.field("bptt_windows", bptt_windows, "windows between cuts of the carried state (one step each)", Range{1, 64});
+  v.field("batch_sequences", batch_sequences, "sequences trained side by side in one step (the global batch)", Range{1, 4096});
+  v.section("distributed", distributed);
   v.field("beta_noise", beta_noise, "std of Gaussian noise on the betas in training", nonNegative());
   v.field("beta_dropout", beta_dropout, "probability of zeroed betas for a training window", unitInterval());
   v.field("wks_cache", wks_cache, "cache WKS on disk");

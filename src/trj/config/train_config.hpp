@@ -56,6 +56,18 @@ struct ValidationConfig {
   void visit(ConfigVisitor& v);
 };
 
+/// Data-parallel training (`trj train` as one rank of WORLD_SIZE > 1, or --nproc):
+/// docs/distributed.md.
+struct DistributedConfig {
+  /// Seconds a rank waits for the others (meeting, each collective) before it stops
+  /// with an error naming itself and the call: a rank that died or hangs.
+  double timeout_seconds = 300;
+  /// Gradients are summed over the ranks in buckets of at most this many MiB, one
+  /// all-reduce each.
+  double bucket_mib = 25;
+  void visit(ConfigVisitor& v);
+};
+
 struct TrainConfig {
   DataConfig data;
   ModelConfig model;
@@ -74,6 +86,14 @@ struct TrainConfig {
   /// that f_R is trained for its effect on later windows (1: cut at every window,
   /// one step a window).
   int bptt_windows = 1;
+  /// The global batch: sequences trained side by side in one optimizer step, each
+  /// in its own lane with its own carried state (lane j walks the epoch's order from
+  /// position j in strides of batch_sequences). A step's loss is the mean over all
+  /// the lanes' windows of that step. With several ranks, rank r trains the lanes
+  /// j = r mod WORLD_SIZE; the result does not depend on the number of ranks (up to
+  /// floating-point summation order). 1: one sequence a step (the release's).
+  int batch_sequences = 1;
+  DistributedConfig distributed;
   /// Training only: Gaussian noise of this standard deviation added to the body's
   /// betas each window, and the probability that a window's betas are zeroed: so
   /// that f_R cannot key a static correction on the few training bodies' betas.

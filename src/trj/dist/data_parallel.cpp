@@ -6,9 +6,13 @@
 #endif
 #include "trj/dist/data_parallel.hpp"
 
+#include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
+#include <c10/util/Logging.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdlib>
@@ -54,6 +58,8 @@ DistEnv distEnvFromEnvironment(const std::function<const char*(const char*)>& ge
                                                       std::to_string(e.worldSize));
   if (const char* a = get("MASTER_ADDR"); a && *a) e.masterAddr = a;
   e.masterPort = envInt(get, "MASTER_PORT", e.masterPort);
+  if (const char* a = get("TORCHELASTIC_USE_AGENT_STORE"); a && std::string(a) == "True") e.agentStore = true;
+  e.restartCount = envInt(get, "TORCHELASTIC_RESTART_COUNT", 0);
   if (e.masterPort < 1 || e.masterPort > 65535)
     throw InputError("environment variable MASTER_PORT", std::to_string(e.masterPort) + " is not a port (1-65535)");
   return e;
@@ -67,14 +73,22 @@ struct DataParallel::Impl {
 DataParallel::DataParallel(const DistEnv& env, std::chrono::milliseconds timeout)
     : env_(env), timeout_(timeout), impl_(std::make_unique<Impl>()) {
   const std::string where = "rank " + std::to_string(env.rank) + " of " + std::to_string(env.worldSize);
+  // c10d's own logging (glog, to stderr) would add its warnings and errors to trj's
+  // one line about a port in use or a rank that is gone (each failure is thrown and
+  // reported by trj): fatal messages only.
+  FLAGS_caffe2_log_level = std::max(FLAGS_caffe2_log_level, 3);
+  c10::UpdateLoggingLevelsFromFlags();
   c10d::TCPStoreOptions o;
   o.port = uint16_t(env.masterPort);
-  o.isServer = env.rank == 0;
+  o.isServer = env.rank == 0 && !env.agentStore;
   o.numWorkers = size_t(env.worldSize);
   o.waitWorkers = true;
   o.timeout = timeout;
   try {
     impl_->store = c10::make_intrusive<c10d::TCPStore>(env.masterAddr, o);
+    if (env.agentStore)  // the prefix torch.distributed's workers use in the agent's store
+      impl_->store = c10::make_intrusive<c10d::PrefixStore>("/worker/attempt_" + std::to_string(env.restartCount),
+                                                            impl_->store);
   } catch (const std::exception& e) {
     const std::string what = e.what();
     if (env.rank == 0 && what.find("in use") != std::string::npos)
@@ -107,8 +121,9 @@ void finish(const c10::intrusive_ptr<c10d::Work>& work, const DistEnv& env, cons
     work->wait(timeout);
   } catch (const std::exception& e) {
     const std::string what = e.what();
+    const std::string other = env.worldSize == 2 ? "rank " + std::to_string(1 - env.rank) : "another rank";
     throw RuntimeFailure("rank " + std::to_string(env.rank) + " of " + std::to_string(env.worldSize) + ": " + call +
-                         " failed (another rank stopped, or none answered within " +
+                         " failed (" + other + " stopped, or did not answer within " +
                          std::to_string(timeout.count() / 1000) + " s): " + what.substr(0, what.find('\n')));
   }
 }
@@ -130,15 +145,27 @@ void DataParallel::checkSame(const std::string& what, uint64_t hash) {
       throw InputError("rank " + std::to_string(r), "its " + what + " differs from rank 0's (every rank must be started the same way)");
 }
 
-void DataParallel::broadcast(const std::vector<torch::Tensor>& tensors) {
+void DataParallel::broadcast(const std::vector<torch::Tensor>& tensors, int root) {
+  TRJ_ASSERT(root >= 0 && root < env_.worldSize, "broadcast from a rank outside the job");
   torch::NoGradGuard g;
+  c10d::BroadcastOptions options;
+  options.rootRank = root;
   for (const auto& t : tensors) {
     std::vector<at::Tensor> one{t.detach()};
-    finish(impl_->group->broadcast(one), env_, "broadcast", timeout_);
+    finish(impl_->group->broadcast(one, options), env_, "broadcast", timeout_);
   }
 }
 
 AllReduceStats DataParallel::averageGradients(const std::vector<torch::Tensor>& parameters, int64_t bucketBytes) {
+  return reduceGradients(parameters, bucketBytes, true);
+}
+
+AllReduceStats DataParallel::sumGradients(const std::vector<torch::Tensor>& parameters, int64_t bucketBytes) {
+  return reduceGradients(parameters, bucketBytes, false);
+}
+
+AllReduceStats DataParallel::reduceGradients(const std::vector<torch::Tensor>& parameters, int64_t bucketBytes,
+                                             bool mean) {
   torch::NoGradGuard g;
   AllReduceStats stats;
   const auto t0 = std::chrono::steady_clock::now();
@@ -166,7 +193,7 @@ AllReduceStats DataParallel::averageGradients(const std::vector<torch::Tensor>& 
     }
     std::vector<at::Tensor> one{flat};
     finish(impl_->group->allreduce(one), env_, "all-reduce of the gradients", timeout_);
-    flat.narrow(0, 0, n).div_(double(env_.worldSize));
+    if (mean) flat.narrow(0, 0, n).div_(double(env_.worldSize));
     const torch::Tensor flags = flat.narrow(0, n, count);
     off = 0;
     for (size_t i = first; i < last; ++i) {
@@ -191,6 +218,14 @@ double DataParallel::sum(double x) {
   std::vector<at::Tensor> one{torch::full({1}, x, torch::kDouble)};
   finish(impl_->group->allreduce(one), env_, "all-reduce", timeout_);
   return one[0].item<double>();
+}
+
+std::vector<double> DataParallel::sum(const std::vector<double>& x) {
+  if (x.empty()) return {};
+  std::vector<at::Tensor> one{torch::tensor(x, torch::kDouble)};
+  finish(impl_->group->allreduce(one), env_, "all-reduce", timeout_);
+  const torch::Tensor& r = one[0];
+  return std::vector<double>(r.data_ptr<double>(), r.data_ptr<double>() + r.numel());
 }
 
 void DataParallel::barrier() { finish(impl_->group->barrier(), env_, "barrier", timeout_); }

@@ -24,6 +24,11 @@ struct DistEnv {
   int worldSize = 1;                     ///< 1: no distributed job
   std::string masterAddr = "127.0.0.1";  ///< where rank 0 listens (TCPStore)
   int masterPort = 29500;
+  /// torchrun's agent already serves a TCPStore at MASTER_ADDR:MASTER_PORT
+  /// (TORCHELASTIC_USE_AGENT_STORE=True): every rank joins it as a client, under
+  /// the agent's prefix for this attempt (TORCHELASTIC_RESTART_COUNT).
+  bool agentStore = false;
+  int restartCount = 0;
   bool distributed() const { return worldSize > 1; }
 };
 
@@ -60,21 +65,28 @@ class DataParallel {
   /// Every rank's `hash` of `what` (e.g. the resolved training config) must equal
   /// rank 0's; throws InputError "rank k's <what> differs from rank 0's" on every rank.
   void checkSame(const std::string& what, uint64_t hash);
-  /// Copies rank 0's values into every rank's tensors (in place, no graph).
-  void broadcast(const std::vector<torch::Tensor>& tensors);
+  /// Copies rank `root`'s values into every rank's tensors (in place, no graph;
+  /// the same shapes on every rank).
+  void broadcast(const std::vector<torch::Tensor>& tensors, int root = 0);
   /// Replaces each parameter's gradient by its mean over the ranks: gradients are
   /// packed into buckets of at most `bucketBytes` (one all-reduce each, not one per
   /// parameter), each with one flag per parameter: a gradient some rank lacks counts
   /// as zeros there, one no rank has stays undefined.
   AllReduceStats averageGradients(const std::vector<torch::Tensor>& parameters,
                                   int64_t bucketBytes = int64_t(25) << 20);
+  /// The same with the sum over the ranks instead of the mean (for losses that are
+  /// already divided by the global batch).
+  AllReduceStats sumGradients(const std::vector<torch::Tensor>& parameters, int64_t bucketBytes = int64_t(25) << 20);
   /// The sum of `x` over the ranks (losses for the log).
   double sum(double x);
+  /// Element-wise sums over the ranks, in one call (every rank passes as many).
+  std::vector<double> sum(const std::vector<double>& x);
   /// Returns once every rank has called it.
   void barrier();
 
  private:
   struct Impl;
+  AllReduceStats reduceGradients(const std::vector<torch::Tensor>& parameters, int64_t bucketBytes, bool mean);
   DistEnv env_;
   std::chrono::milliseconds timeout_;
   std::unique_ptr<Impl> impl_;

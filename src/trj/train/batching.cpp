@@ -32,8 +32,7 @@ std::vector<int> epochOrder(int count, int64_t seed, int epoch) {
 int64_t stepsPerEpoch(const PreparedData& data, int window, int bpttWindows) {
   int64_t n = 0;
   for (const auto& s : data.sequences) {
-    const int64_t windows = (s.frames() + window - 1) / window;
-    n += (windows + bpttWindows - 1) / bpttWindows;
+    n += ((s.frames() + window - 1) / window + bpttWindows - 1) / bpttWindows;
   }
   return n;
 }
@@ -47,13 +46,37 @@ Window windowAt(const PreparedData& data, const std::vector<int>& order, const B
   return w;
 }
 
-void advance(BatchCursor& cursor, const Window& w) {
+void advance(BatchCursor& cursor, const Window& w, int stride) {
   if (w.endsSequence()) {
-    ++cursor.sequence;
+    cursor.sequence += stride;
     cursor.window = 0;
   } else {
     ++cursor.window;
   }
+}
+
+namespace {
+
+int64_t windowsOf(const PreparedSequence& s, int window) { return (s.frames() + window - 1) / window; }
+
+}  // namespace
+
+int windowsInStep(const PreparedData& data, const std::vector<int>& order, const BatchCursor& cursor, int window,
+                  int bpttWindows) {
+  if (cursor.sequence >= int(order.size())) return 0;
+  const PreparedSequence& s = data.sequences[size_t(order[size_t(cursor.sequence)])];
+  return int(std::min<int64_t>(bpttWindows, windowsOf(s, window) - cursor.window));
+}
+
+int64_t stepsInEpoch(const PreparedData& data, const std::vector<int>& order, int window, int bpttWindows, int lanes) {
+  int64_t most = 0;
+  for (int lane = 0; lane < lanes; ++lane) {
+    int64_t n = 0;
+    for (size_t i = size_t(lane); i < order.size(); i += size_t(lanes))
+      n += (windowsOf(data.sequences[size_t(order[i])], window) + bpttWindows - 1) / bpttWindows;
+    most = std::max(most, n);
+  }
+  return most;
 }
 
 }  // namespace trj

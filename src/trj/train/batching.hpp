@@ -26,10 +26,9 @@ std::vector<int> epochOrder(int count, int64_t seed, int epoch);
 /// (bpttWindows 1: the number of windows).
 int64_t stepsPerEpoch(const PreparedData& data, int window, int bpttWindows = 1);
 
-/// Where a run is in its data: the epoch, the sequence (a position in the epoch's
-/// order) and the window within it. Saved in checkpoints.
+/// Where a lane of a run is in an epoch's data: the sequence (a position in the
+/// epoch's order) and the window within it. Saved in checkpoints.
 struct BatchCursor {
-  int epoch = 0;
   int sequence = 0;    ///< position in epochOrder(...)
   int64_t window = 0;  ///< window index within the sequence
 };
@@ -46,7 +45,18 @@ struct Window {
 /// The window at `cursor` (cursor.sequence < order.size()).
 Window windowAt(const PreparedData& data, const std::vector<int>& order, const BatchCursor& cursor, int window);
 
-/// Moves `cursor` past `w`: to the sequence's next window, or the next sequence.
-void advance(BatchCursor& cursor, const Window& w);
+/// Moves `cursor` past `w`: to the sequence's next window, or `stride` sequences on
+/// (a lane of a batch of `stride` sequences: TrainConfig::batch_sequences).
+void advance(BatchCursor& cursor, const Window& w, int stride = 1);
+
+/// The windows the lane at `cursor` trains in its next optimizer step: at most
+/// bpttWindows, to the end of its sequence; 0 once the cursor is past the order.
+int windowsInStep(const PreparedData& data, const std::vector<int>& order, const BatchCursor& cursor, int window,
+                  int bpttWindows);
+
+/// Optimizer steps of an epoch walked in `order` by `lanes` lanes (lane j from
+/// position j, in strides of `lanes`): the most any lane takes. lanes 1:
+/// stepsPerEpoch.
+int64_t stepsInEpoch(const PreparedData& data, const std::vector<int>& order, int window, int bpttWindows, int lanes);
 
 }  // namespace trj

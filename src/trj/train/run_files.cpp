@@ -85,14 +85,34 @@ nlohmann::json checkpointMeta(const nlohmann::json& resolved, const PreparedData
           {"skeleton", {{"names", dataset.skeleton.names}, {"parents", dataset.skeleton.parents}}}};
 }
 
+namespace {
+
+const char* const kStateParts[] = {"residual", "previous", "position"};
+torch::Tensor& statePart(SequenceState& s, int i) { return i == 0 ? s.residual : i == 1 ? s.previous : s.position; }
+const torch::Tensor& statePart(const SequenceState& s, int i) {
+  return i == 0 ? s.residual : i == 1 ? s.previous : s.position;
+}
+// One lane (the release's batch of one) keeps the keys checkpoints had before lanes.
+std::string stateKey(size_t lanes, size_t lane, int part) {
+  return (lanes == 1 ? std::string("state.") : "lane" + std::to_string(lane) + ".") + kStateParts[part];
+}
+
+}  // namespace
+
 void saveTrainingCheckpoint(const std::string& path, TrjModel& model, torch::optim::Optimizer& optimizer,
                             const nlohmann::json& meta, const TrainingState& s, double elapsed,
-                            const SequenceState& carried) {
+                            const std::vector<SequenceState>& carried) {
+  TRJ_ASSERT(!s.lanes.empty() && carried.size() == s.lanes.size(), "a checkpoint needs every lane's state");
   nlohmann::json m = meta;
   auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
-  m["epoch"] = s.cursor.epoch;
-  m["sequence_cursor"] = s.cursor.sequence;
-  m["window_cursor"] = s.cursor.window;
+  m["epoch"] = s.epoch;
+  m["sequence_cursor"] = s.lanes[0].sequence;
+  m["window_cursor"] = s.lanes[0].window;
+  if (s.lanes.size() > 1) {
+    nlohmann::json lanes = nlohmann::json::array();
+    for (const BatchCursor& c : s.lanes) lanes.push_back({c.sequence, c.window});
+    m["lane_cursors"] = lanes;
+  }
   m["step"] = s.step;
   m["best_loss"] = num(s.bestLoss);
   m["plateau_best"] = num(s.plateauBest);
@@ -106,16 +126,14 @@ void saveTrainingCheckpoint(const std::string& path, TrjModel& model, torch::opt
   m["best_validation"] = num(s.bestValidation);
   m["validation_bad"] = s.validationBad;
   std::map<std::string, torch::Tensor> t{{"rng", rngState()}};
-  if (s.cursor.window > 0) {
-    t["state.residual"] = carried.residual;
-    t["state.previous"] = carried.previous;
-    t["state.position"] = carried.position;
-  }
+  for (size_t j = 0; j < s.lanes.size(); ++j)
+    if (s.lanes[j].window > 0)
+      for (int part = 0; part < 3; ++part) t[stateKey(s.lanes.size(), j, part)] = statePart(carried[j], part);
   saveCheckpoint(path, model, &optimizer, m, t);
 }
 
 void resumeTrainingCheckpoint(const std::string& path, TrjModel& model, torch::optim::Optimizer& optimizer,
-                              const nlohmann::json& resolved, TrainingState& s, SequenceState& carried) {
+                              const nlohmann::json& resolved, TrainingState& s, std::vector<SequenceState>& carried) {
   LoadedCheckpoint c = loadCheckpoint(path);
   // Parameters and optimizer state into the model built for the run.
   torch::serialize::InputArchive archive;
@@ -133,9 +151,21 @@ void resumeTrainingCheckpoint(const std::string& path, TrjModel& model, torch::o
   }
   const auto& m = c.meta;
   if (m.at("config") != resolved) spdlog::warn("resuming with a config that differs from the checkpoint's");
-  s.cursor.epoch = m.at("epoch");
-  s.cursor.sequence = m.at("sequence_cursor");
-  s.cursor.window = m.at("window_cursor");
+  s.epoch = m.at("epoch");
+  const size_t lanes = m.contains("lane_cursors") ? m.at("lane_cursors").size() : 1;
+  if (lanes != s.lanes.size())
+    throw InputError(path, "cannot resume: the checkpoint trains " + std::to_string(lanes) +
+                               " sequences a step and the config " + std::to_string(s.lanes.size()) +
+                               " (key 'batch_sequences')");
+  if (lanes == 1) {
+    s.lanes[0].sequence = m.at("sequence_cursor");
+    s.lanes[0].window = m.at("window_cursor");
+  } else {
+    for (size_t j = 0; j < lanes; ++j) {
+      s.lanes[j].sequence = m.at("lane_cursors").at(j).at(0);
+      s.lanes[j].window = m.at("lane_cursors").at(j).at(1);
+    }
+  }
   s.step = m.at("step");
   if (!m.at("best_loss").is_null()) s.bestLoss = m.at("best_loss").get<double>();
   if (!m.at("plateau_best").is_null()) s.plateauBest = m.at("plateau_best").get<double>();
@@ -150,10 +180,12 @@ void resumeTrainingCheckpoint(const std::string& path, TrjModel& model, torch::o
   s.validationBad = m.value("validation_bad", 0);
   setLr(optimizer, m.at("lr").get<double>(), resolved.at("optim").value("lr_scale", 1.0));
   setRngState(c.tensors.at("rng"));
-  if (c.tensors.count("state.residual")) carried.residual = c.tensors.at("state.residual");
-  if (c.tensors.count("state.previous")) carried.previous = c.tensors.at("state.previous");
-  if (c.tensors.count("state.position")) carried.position = c.tensors.at("state.position");
-  carried.window = s.cursor.window;
+  carried.assign(lanes, SequenceState{});
+  for (size_t j = 0; j < lanes; ++j) {
+    for (int part = 0; part < 3; ++part)
+      if (auto it = c.tensors.find(stateKey(lanes, j, part)); it != c.tensors.end()) statePart(carried[j], part) = it->second;
+    carried[j].window = s.lanes[j].window;
+  }
 }
 
 MetricsLog::MetricsLog(const std::string& path, bool resuming, int64_t step) {
@@ -166,6 +198,12 @@ void MetricsLog::write(int64_t step, int epoch, double loss, const WindowLoss& p
                          {"jacobian", parts.jacobian.item<double>()}, {"beta", parts.beta.item<double>()},
                          {"lr", lr}, {"time", seconds}};
   write(line);
+}
+
+void MetricsLog::write(int64_t step, int epoch, double loss, double vertex, double jacobian, double beta, double lr,
+                       double seconds) {
+  write({{"step", step}, {"epoch", epoch}, {"loss", loss}, {"vertex", vertex}, {"jacobian", jacobian},
+         {"beta", beta}, {"lr", lr}, {"time", seconds}});
 }
 
 void MetricsLog::write(const nlohmann::json& record) { out_ << record.dump() << "\n" << std::flush; }

@@ -30,7 +30,8 @@ struct RunFiles {
 /// Everything besides the parameters and the optimizer that a checkpoint must
 /// carry to resume exactly.
 struct TrainingState {
-  BatchCursor cursor;
+  int epoch = 0;                                               ///< epochs completed
+  std::vector<BatchCursor> lanes;                              ///< one per sequence of the batch
   int64_t step = 0;                                            ///< optimizer steps done
   double bestLoss = std::numeric_limits<double>::infinity();   ///< best epoch mean L_vertex (best.pt)
   double plateauBest = std::numeric_limits<double>::infinity();
@@ -54,17 +55,20 @@ bool openRunFolder(const RunFiles& run, bool resume, bool overwrite);
 nlohmann::json checkpointMeta(const nlohmann::json& resolvedConfig, const PreparedData& data, const Dataset& dataset);
 
 /// Writes a checkpoint at `path` (atomically): model, optimizer, `meta` plus
-/// `state`, the learning rate, the default generator's state and, mid-sequence,
-/// the carried SequenceState. elapsed: seconds trained in all.
+/// `state`, the learning rate, the default generator's state and, for each lane
+/// mid-sequence, its carried SequenceState (carried[j] for state.lanes[j]).
+/// elapsed: seconds trained in all.
 void saveTrainingCheckpoint(const std::string& path, TrjModel& model, torch::optim::Optimizer& optimizer,
                             const nlohmann::json& meta, const TrainingState& state, double elapsed,
-                            const SequenceState& carried);
+                            const std::vector<SequenceState>& carried);
 
 /// Loads `path` into the model and optimizer built for the run, and restores
-/// `state`, the learning rate, the generator and the carried state. Warns when
-/// the checkpoint's config differs from `resolvedConfig`.
+/// `state` (with as many lanes as the checkpoint has: InputError naming the file
+/// when that is not state.lanes.size()), the learning rate, the generator and the
+/// carried states. Warns when the checkpoint's config differs from `resolvedConfig`.
 void resumeTrainingCheckpoint(const std::string& path, TrjModel& model, torch::optim::Optimizer& optimizer,
-                              const nlohmann::json& resolvedConfig, TrainingState& state, SequenceState& carried);
+                              const nlohmann::json& resolvedConfig, TrainingState& state,
+                              std::vector<SequenceState>& carried);
 
 /// metrics.jsonl: one JSON line per logged step, appended and flushed.
 class MetricsLog {
@@ -74,6 +78,9 @@ class MetricsLog {
   /// checkpoint) and a torn last line, so each step is logged once.
   MetricsLog(const std::string& path, bool resuming, int64_t step);
   void write(int64_t step, int epoch, double loss, const WindowLoss& parts, double lr, double seconds);
+  /// loss parts as numbers: vertex, jacobian, beta.
+  void write(int64_t step, int epoch, double loss, double vertex, double jacobian, double beta, double lr,
+             double seconds);
   /// Any record with a "step" (the validation log's).
   void write(const nlohmann::json& record);
   void close() { out_.close(); }

@@ -1,6 +1,9 @@
 // `trj train`: windows of 32 frames, sequences walked in order with the residual
-// state carried (detached) across windows, one Adam step per window, loss
+// state carried (detached) across windows, one Adam step per window (or per
+// bptt_windows windows) of each of batch_sequences sequences side by side, loss
 // L_vertex + alpha L_Jacobian (+ L_beta) (paper eq. 12-13, docs/method.md section 5).
+// As one rank of a data-parallel job (TrainOptions::dist), the step's sequences are
+// shared between the ranks and their gradients summed (docs/distributed.md).
 //
 // The run folder holds
 //   config.json                the resolved config (every default filled in)
@@ -9,14 +12,15 @@
 //   checkpoints/latest.pt      model, optimizer, schedule, RNG, cursors, carried state
 //   checkpoints/best.pt        the epoch with the lowest mean loss
 //   loss.png                   the loss curve (written at the end)
-// Checkpoints are written to a temporary file and renamed. --resume continues
-// exactly where latest.pt stopped (same parameters as an uninterrupted run with
-// the same seed on one thread).
+// Checkpoints are written to a temporary file and renamed, by rank 0 only. --resume
+// continues exactly where latest.pt stopped (same parameters as an uninterrupted run
+// with the same seed on one thread).
 #pragma once
 
 #include <string>
 
 #include "trj/config/train_config.hpp"
+#include "trj/dist/data_parallel.hpp"
 
 namespace trj {
 
@@ -37,6 +41,9 @@ struct TrainOptions {
   bool overwrite = false;  ///< replace an existing run folder that was not asked to resume
   bool progress = true;
   bool plot = true;        ///< write loss.png at the end
+  /// This process's place in a data-parallel job (default: alone). Rank 0 writes
+  /// the run folder; every rank reads it when resuming.
+  DistEnv dist;
 };
 
 /// `result` as JSON (steps, epochs, seconds, the first and last epochs' mean vertex

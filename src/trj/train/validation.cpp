@@ -6,6 +6,11 @@
 namespace trj {
 
 double validationLoss(TrjModel& model, const PreparedData& data, int window) {
+  const ValidationSums s = validationSums(model, data, window, 0, 1);
+  return s.windows ? s.sum / double(s.windows) : 0.0;
+}
+
+ValidationSums validationSums(TrjModel& model, const PreparedData& data, int window, int part, int parts) {
   torch::NoGradGuard noGrad;
   // Whatever the model draws (attention dropout kept at inference) is given back,
   // so that the training that follows is the one without validation.
@@ -19,7 +24,8 @@ double validationLoss(TrjModel& model, const PreparedData& data, int window) {
   model->eval();
   double sum = 0;
   int64_t windows = 0;
-  for (const PreparedSequence& s : data.sequences) {
+  for (size_t i = size_t(part); i < data.sequences.size(); i += size_t(parts)) {
+    const PreparedSequence& s = data.sequences[i];
     const MeshFeatures& mesh = data.meshes[size_t(s.mesh)];
     SequenceState state = model->startSequence(mesh);
     for (int64_t first = 0; first < s.frames(); first += window) {
@@ -34,7 +40,7 @@ double validationLoss(TrjModel& model, const PreparedData& data, int window) {
     std::lock_guard<std::mutex> lock(generator.mutex());
     generator.set_state(rng);
   }
-  return windows ? sum / double(windows) : 0.0;
+  return {sum, windows};
 }
 
 }  // namespace trj

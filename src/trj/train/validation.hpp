@@ -14,4 +14,12 @@ namespace trj {
 /// restored too, so a run with validation trains exactly as one without. 0 when `data` has no sequence.
 double validationLoss(TrjModel& model, const PreparedData& data, int window);
 
+/// The sums behind validationLoss over the sequences i with i mod parts == part (one
+/// rank's share of a data-parallel job; the ranks' sums add up to one process's).
+struct ValidationSums {
+  double sum = 0;       ///< of the windows' L_vertex
+  int64_t windows = 0;
+};
+ValidationSums validationSums(TrjModel& model, const PreparedData& data, int window, int part, int parts);
+
 }  // namespace trj
