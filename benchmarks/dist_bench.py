@@ -7,13 +7,14 @@
              each). Steps/s and sequences/s, and rank 0's all-reduce per step (MB and ms: what
              a user needs to estimate scaling to machines that talk over a real network).
              For reference, B = 1 on 1 thread.
-  experiment `trj experiment` of two independent trainings (configs/demo-njf.json and
-             configs/demo-vertex-ode.json, the same steps) on 2 threads: jobs 1 (one training
+  experiment `trj experiment` of two independent trainings of the same cost (configs/demo-njf.json
+             and configs/demo-njf-more.json, NJF(M_t) at the demo's sizes, 1,000 steps each, one
+             motion) on 2 threads: jobs 1 (one training
              at a time on 2 threads) against jobs 2 (both at once, 1 thread each).
 
 Prints a table; raw results to benchmarks/results/dist-<UTC time>.json (or --out).
 
-  python3 benchmarks/dist_bench.py [--trj build/trj] [--steps 40] [--experiment-steps 150]
+  python3 benchmarks/dist_bench.py [--trj build/trj] [--steps 40] [--experiment-steps 1000] [--only train|experiment]
 """
 import argparse
 import datetime
@@ -54,8 +55,8 @@ def experiment(trj, tmp, jobs, steps):
     cfg = {"out": out, "dataset_config": os.path.join(ROOT, "configs", "dataset-demo.json"),
            "dataset_set": ["builtin.categories=[\"jump\"]"],
            "train_configs": [os.path.join(ROOT, "configs", "demo-njf.json"),
-                             os.path.join(ROOT, "configs", "demo-vertex-ode.json")],
-           "train_set": [f"max_steps={steps}", "wks_cache=false"], "jobs": jobs}
+                             os.path.join(ROOT, "configs", "demo-njf-more.json")],
+           "names": ["NJF(M_t) a", "NJF(M_t) b"], "train_set": [f"max_steps={steps}", "wks_cache=false"], "jobs": jobs}
     path = os.path.join(tmp, f"experiment-jobs{jobs}.json")
     with open(path, "w") as fh:
         json.dump(cfg, fh)
@@ -67,7 +68,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trj", default=os.path.join(ROOT, "build", "trj"))
     ap.add_argument("--steps", type=int, default=40)
-    ap.add_argument("--experiment-steps", type=int, default=150)
+    ap.add_argument("--experiment-steps", type=int, default=1000)
+    ap.add_argument("--only", choices=("train", "experiment"), help="run one part")
     ap.add_argument("--out")
     a = ap.parse_args()
     if not os.path.exists(a.trj):
@@ -78,11 +80,11 @@ def main():
         data = os.path.join(tmp, "data")
         spawn([a.trj, "-q", "make-dataset", "--config", os.path.join(ROOT, "configs", "dataset-demo.json"), "--out", data])
         try:
-            for name, threads, batch, nproc in (("B1-1thread", 1, 1, 1), ("B2-1process-1thread", 1, 2, 1),
+            for name, threads, batch, nproc in () if a.only == "experiment" else (("B1-1thread", 1, 1, 1), ("B2-1process-1thread", 1, 2, 1),
                                                 ("B2-2ranks-1thread-each", 2, 2, 2)):
                 print(f"dist_bench: train {name}", file=sys.stderr)
                 res["train"].append(train(a.trj, tmp, data, name, threads, batch, a.steps, nproc))
-            for jobs in (1, 2):
+            for jobs in () if a.only == "train" else (1, 2):
                 print(f"dist_bench: experiment jobs {jobs}", file=sys.stderr)
                 res["experiment"].append(experiment(a.trj, tmp, jobs, a.experiment_steps))
         except ChildFailed as e:
@@ -93,19 +95,21 @@ def main():
     os.makedirs(os.path.dirname(out), exist_ok=True)
     with open(out, "w") as fh:
         json.dump(res, fh, indent=1)
-    print("| training (demo TRJ, 508 faces) | threads | ranks | sequences a step | steps/s | sequences/s | "
-          "all-reduce MB/step | all-reduce ms/step | others' CPU |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    if res["train"]:
+        print("| training (demo TRJ, 508 faces) | threads | ranks | sequences a step | steps/s | sequences/s | "
+              "all-reduce MB/step | all-reduce ms/step | others' CPU |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in res["train"]:
         mb = r.get("allreduce_mb_per_step")
         ms = r.get("allreduce_ms_per_step")
         print(f"| {r['name']} | {r['threads']} | {r['ranks']} | {r['batch_sequences']} | {r['steps_per_second']:.2f} | "
               f"{r['sequences_per_second']:.2f} | {'-' if mb is None else f'{mb:.2f}'} | "
               f"{'-' if ms is None else f'{ms:.1f}'} | {r['others_cpu_share']:.0%} |")
-    e1, e2 = res["experiment"]
-    print(f"\nexperiment, two trainings of {a.experiment_steps} steps and their evaluation, 2 threads: "
-          f"jobs 1 {e1['wall_seconds']:.1f} s, jobs 2 {e2['wall_seconds']:.1f} s "
-          f"({e1['wall_seconds'] / e2['wall_seconds']:.2f}x)")
+    if res["experiment"]:
+        e1, e2 = res["experiment"]
+        print(f"\nexperiment, two trainings of {a.experiment_steps} steps and their evaluation, 2 threads: "
+              f"jobs 1 {e1['wall_seconds']:.1f} s, jobs 2 {e2['wall_seconds']:.1f} s "
+              f"({e1['wall_seconds'] / e2['wall_seconds']:.2f}x)")
     print(f"raw results: {out}")
     return 0
 
