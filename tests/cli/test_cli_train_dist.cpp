@@ -93,3 +93,19 @@ TEST(CliTrainDistributed, MismatchedConfigsStopEveryRank) {
     EXPECT_NE(slurp(log).find("rank 1: its training config differs from rank 0's"), std::string::npos) << slurp(log);
   }
 }
+
+TEST(CliTrainDistributed, ARunFolderRank0CannotUseStopsEveryRank) {
+  auto dir = tempDir("cli-dist-folder");
+  std::filesystem::create_directories(dir / "run");
+  writeTextFile(dir / "run" / "config.json", "{}\n");  // a run already there, no --overwrite
+  const int port = freePort();
+  const std::string args = "train --config " + config(dir, 2) + " --out " + (dir / "run").string();
+  const std::string log0 = (dir / "rank0.log").string(), log1 = (dir / "rank1.log").string();
+  const int r0 = startRank(args, 0, 2, port, log0), r1 = startRank(args, 1, 2, port, log1);
+  const std::optional<int> rc0 = waitFor(r0, 60), rc1 = waitFor(r1, 60);
+  ASSERT_TRUE(rc0 && rc1) << "a rank did not stop";
+  EXPECT_EQ(*rc0, 2) << slurp(log0);
+  EXPECT_NE(slurp(log0).find("already holds a run"), std::string::npos) << slurp(log0);
+  EXPECT_EQ(*rc1, 2) << slurp(log1);
+  EXPECT_NE(slurp(log1).find("rank 0: stopped: it could not use the run folder"), std::string::npos) << slurp(log1);
+}

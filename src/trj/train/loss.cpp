@@ -22,18 +22,4 @@ WindowLoss windowLoss(TrjModel& model, const Window& w, const WindowOutput& out,
   return l;
 }
 
-WindowLoss meanLoss(const std::vector<WindowLoss>& windows) {
-  TRJ_ASSERT(!windows.empty(), "meanLoss of no window");
-  if (windows.size() == 1) return windows.front();
-  WindowLoss sum{windows[0].vertex.detach(), windows[0].jacobian.detach(), windows[0].beta.detach(), windows[0].total};
-  for (size_t i = 1; i < windows.size(); ++i) {
-    sum.vertex = sum.vertex + windows[i].vertex.detach();
-    sum.jacobian = sum.jacobian + windows[i].jacobian.detach();
-    sum.beta = sum.beta + windows[i].beta.detach();
-    sum.total = sum.total + windows[i].total;
-  }
-  const double n = double(windows.size());
-  return {sum.vertex / n, sum.jacobian / n, sum.beta / n, sum.total / n};
-}
-
 }  // namespace trj

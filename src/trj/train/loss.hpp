@@ -25,9 +25,4 @@ struct WindowLoss {
 /// The loss of `out`, the model's output on window `w`.
 WindowLoss windowLoss(TrjModel& model, const Window& w, const WindowOutput& out, const TrainConfig& config);
 
-/// The mean of several windows' losses (one optimizer step over bptt_windows
-/// windows): `total` keeps every window's graph, the parts (for the log) are
-/// detached. One window: that window's loss, unchanged.
-WindowLoss meanLoss(const std::vector<WindowLoss>& windows);
-
 }  // namespace trj

@@ -109,10 +109,22 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
     spdlog::info("rank {} of {}: lanes {} mod {} of {}", rank, ranks, rank, ranks, lanes);
   }
   bool resuming = opts.resume;
-  if (leader) resuming = openRunFolder(run, opts.resume, opts.overwrite);
-  else if (opts.resume && !fs::exists(run.latest, ec))
+  std::string folderError;  // rank 0's, told to the others so that they stop too
+  if (leader) {
+    try {
+      resuming = openRunFolder(run, opts.resume, opts.overwrite);
+    } catch (const InputError& e) {
+      if (!dp) throw;
+      folderError = e.what();
+    }
+  } else if (opts.resume && !fs::exists(run.latest, ec)) {
     throw InputError(run.latest, "nothing to resume on rank " + std::to_string(rank) +
                                      " (every rank reads the run folder: a shared file system, or a copy)");
+  }
+  if (dp && dp->sum(folderError.empty() ? 0.0 : 1.0) > 0) {
+    if (leader) throw InputError(opts.runDir, folderError);
+    throw InputError("rank 0", "stopped: it could not use the run folder " + opts.runDir + " (its own error says why)");
+  }
   if (!cfg.init_from.empty() && !resuming && !fs::is_regular_file(cfg.init_from, ec))
     throw InputError(cfg.init_from, "no such checkpoint (key 'init_from')");
   const bool showProgress = opts.progress && leader;
@@ -192,11 +204,17 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
 
   // Steps: per epoch the most any lane takes (a lane whose sequences run out idles
   // until the epoch ends).
-  int64_t totalSteps = 0;
-  for (int e = 0; e < cfg.epochs && (cfg.max_steps == 0 || totalSteps < cfg.max_steps); ++e)
-    totalSteps += lanes == 1 ? stepsPerEpoch(data, mc.window, cfg.bptt_windows)
-                             : stepsInEpoch(data, epochOrder(int(data.sequences.size()), cfg.seed, e), mc.window,
-                                            cfg.bptt_windows, lanes);
+  int64_t totalSteps = int64_t(cfg.epochs) * stepsPerEpoch(data, mc.window, cfg.bptt_windows);
+  if (lanes > 1) {
+    // Exact for the first 10,000 epochs (every rank computes the same), then their mean.
+    constexpr int kExactEpochs = 10000;
+    totalSteps = 0;
+    int e = 0;
+    for (; e < std::min(cfg.epochs, kExactEpochs) && (cfg.max_steps == 0 || totalSteps < cfg.max_steps); ++e)
+      totalSteps += stepsInEpoch(data, epochOrder(int(data.sequences.size()), cfg.seed, e), mc.window,
+                                 cfg.bptt_windows, lanes);
+    if (e == kExactEpochs && cfg.epochs > kExactEpochs) totalSteps = totalSteps / e * cfg.epochs;
+  }
   if (cfg.max_steps > 0) totalSteps = std::min(totalSteps, cfg.max_steps);
   Progress progress("train", totalSteps, "steps", showProgress);
   progress.tick(std::min(st.step, totalSteps));
