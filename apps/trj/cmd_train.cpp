@@ -57,7 +57,7 @@ void addTrain(CLI::App& app, Runner& run) {
           stopLocalRanks(job);
           throw;
         }
-        if (const std::string failed = waitLocalRanks(job); !failed.empty()) throw RuntimeFailure(failed);
+        if (const std::string failed = waitLocalRanks(job, r.interrupted); !failed.empty()) throw RuntimeFailure(failed);
       } else {
         opts.dist = distEnvFromEnvironment();
         r = train(cfg, opts);

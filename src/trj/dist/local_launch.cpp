@@ -118,11 +118,11 @@ std::string describeFailure(const LocalJob& job, size_t i, int rc) {
 
 }  // namespace
 
-std::string waitLocalRanks(const LocalJob& job) {
+std::string waitLocalRanks(const LocalJob& job, bool interrupted) {
   std::string failure;
   for (size_t i = 0; i < job.pids.size(); ++i) {
     const int rc = waitProcess(job.pids[i]);
-    if (rc != 0 && failure.empty()) failure = describeFailure(job, i, rc);
+    if (rc != 0 && !(interrupted && rc == 130) && failure.empty()) failure = describeFailure(job, i, rc);
   }
   return failure;
 }

@@ -24,9 +24,10 @@ struct LocalJob {
 /// cannot be started.
 LocalJob startLocalRanks(int nproc, int threadsPerRank, const std::string& logFolder);
 
-/// Waits for every child; "" when all exited 0, else one line naming the first rank
-/// that failed, its exit code and the last error line of its log.
-std::string waitLocalRanks(const LocalJob& job);
+/// Waits for every child; "" when all exited 0 (or, after an interrupted run, 0 or
+/// 130), else one line naming the first rank that failed, its exit code and the last
+/// error line of its log.
+std::string waitLocalRanks(const LocalJob& job, bool interrupted = false);
 
 /// Ends the children still running (SIGTERM) and reaps them: after rank 0 failed.
 /// Returns waitLocalRanks' line for the first child that had already failed (the
