@@ -78,10 +78,8 @@ LocalJob startLocalRanks(int nproc, int threadsPerRank, const std::string& logFo
   job.env.worldSize = nproc;
   job.env.masterAddr = "127.0.0.1";
   const char* port = std::getenv("MASTER_PORT");
-  job.env.masterPort = port && *port ? distEnvFromEnvironment([&](const char* n) -> const char* {
-                                         return std::string(n) == "MASTER_PORT" ? port : nullptr;
-                                       }).masterPort
-                                     : freeLoopbackPort();
+  // WORLD_SIZE is unset or 1 here, so reading the environment only checks MASTER_PORT.
+  job.env.masterPort = port && *port ? distEnvFromEnvironment().masterPort : freeLoopbackPort();
   std::vector<std::string> argv{currentExecutable(), "--threads", std::to_string(threadsPerRank)};
   for (const std::string& a : without(without(ownArguments(), "--nproc"), "--threads")) argv.push_back(a);
   std::error_code ec;
