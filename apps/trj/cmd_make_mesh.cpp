@@ -5,13 +5,14 @@
 #include "commands.hpp"
 #include "trj/body/builtin_body.hpp"
 #include "trj/core/error.hpp"
+#include "trj/core/outputs.hpp"
 #include "trj/geometry/shapes.hpp"
 #include "trj/io/obj.hpp"
 
 namespace trj::cli {
 
 void addMakeMesh(CLI::App& app, Runner& run) {
-  struct Opts { std::string kind = "body", out; int faces = 8000; int64_t seed = 1000; std::vector<double> betas; int level = 4; };
+  struct Opts { std::string kind = "body", out; int faces = 8000; int64_t seed = 1000; std::vector<double> betas; int level = 4; bool overwrite = false; };
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand("make-mesh", "write a built-in mesh as OBJ: a body (random or given shape) or a non-humanoid pawn");
   sub->footer(kExitCodes);
@@ -21,8 +22,10 @@ void addMakeMesh(CLI::App& app, Runner& run) {
   sub->add_option("--seed", o->seed, "body: shape drawn from this seed (unless --betas)")->capture_default_str();
   sub->add_option("--betas", o->betas, "body: shape coefficients (up to 16)");
   sub->add_option("--level", o->level, "pawn: subdivision level 1..6")->capture_default_str();
+  sub->add_flag("--overwrite", o->overwrite, "replace an existing --out file (else exit 1)");
   sub->callback([&run, o] {
     run = [o] {
+      refuseToReplace(o->out, o->overwrite, "exists");
       Mesh m;
       std::string what;
       if (o->kind == "body") {

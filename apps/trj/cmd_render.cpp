@@ -15,7 +15,7 @@ struct RenderArgs {
   PanelSources sources;
   std::string outDir, size = "512x512";
   int every = 1, contactSheet = 0;
-  bool gif = false, mp4 = false, noPng = false, noGround = false;
+  bool gif = false, mp4 = false, noPng = false, noGround = false, overwrite = false;
   double fps = 30, azimuth = 35, elevation = 15;
 };
 
@@ -43,6 +43,7 @@ int runRender(const RenderArgs& a) {
   o.gif = a.gif;
   o.mp4 = a.mp4;
   o.fps = a.fps;
+  o.overwrite = a.overwrite;
   PreviewResult r = writePreviews(renderer, o);
   int pngs = 0;
   for (const auto& f : r.files) {
@@ -92,6 +93,7 @@ void addRender(CLI::App& app, Runner& run) {
       ->capture_default_str();
   sub->add_flag("--no-png", a->noPng, "do not write the per-frame PNGs");
   sub->add_flag("--no-ground", a->noGround, "no ground plane or shadow");
+  sub->add_flag("--overwrite", a->overwrite, "replace an earlier render in --out-dir (else exit 1)");
   sub->add_option("--azimuth", a->azimuth, "camera azimuth, degrees (0: front)")->capture_default_str();
   sub->add_option("--elevation", a->elevation, "camera elevation, degrees")->capture_default_str();
   sub->callback([&run, a] { run = [a] { return runRender(*a); }; });

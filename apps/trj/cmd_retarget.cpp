@@ -10,7 +10,7 @@ void addRetarget(CLI::App& app, Runner& run) {
     std::string config, motion, out, jointMap;
     std::vector<std::string> checkpoints, meshes, set;
     int frames = -1, jobs = 0;
-    bool preview = false, objSequence = false;
+    bool preview = false, objSequence = false, overwrite = false;
   };
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand("retarget", "animate target meshes (OBJ, any topology) with a motion");
@@ -34,6 +34,7 @@ void addRetarget(CLI::App& app, Runner& run) {
       ->check(CLI::PositiveNumber);
   sub->add_flag("--preview", o->preview, "render a contact sheet and a GIF per mesh");
   sub->add_flag("--obj-seq", o->objSequence, "also write one OBJ per frame");
+  sub->add_flag("--overwrite", o->overwrite, "replace earlier results in <out>/<mesh name>/ (else exit 1)");
   sub->add_option("--set", o->set, "override a config key (repeatable)");
   sub->callback([&run, o] {
     run = [o] {
@@ -52,7 +53,7 @@ void addRetarget(CLI::App& app, Runner& run) {
       if (o->preview) j["outputs"]["preview"] = true;
       if (o->objSequence) j["outputs"]["obj_sequence"] = true;
       RetargetConfig cfg = parseConfig<RetargetConfig>(j, o->config.empty() ? "retarget flags" : o->config);
-      retarget(cfg);
+      retarget(cfg, true, o->overwrite);
       return 0;
     };
   });

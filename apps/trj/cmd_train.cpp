@@ -62,9 +62,8 @@ void addTrain(CLI::App& app, Runner& run) {
         opts.dist = distEnvFromEnvironment();
         r = train(cfg, opts);
       }
-      spdlog::info("{} steps, {} epochs in {:.1f} s; mean vertex loss first epoch {:.4g}, last {:.4g}{}; run folder {}",
-                   r.steps, r.epochs, r.seconds, r.firstEpochVertexLoss, r.lastEpochVertexLoss,
-                   r.earlyStopped ? " (early stop)" : "", r.runDir);
+      spdlog::info("{} steps, {} epochs in {:.1f} s; {}{}; run folder {}", r.steps, r.epochs, r.seconds,
+                   describeVertexLoss(r), r.earlyStopped ? " (early stop)" : "", r.runDir);
       if (!o->result.empty()) writeFileAtomic(o->result, trainResultToJson(r).dump(2) + "\n");
       if (r.interrupted) {
         spdlog::warn("interrupted: checkpoint written; continue with --resume --out {}", r.runDir);

@@ -15,7 +15,8 @@ namespace trj::cli {
 const char* const kExitCodes =
     "Exit codes:\n"
     "  0  success\n"
-    "  1  usage error (unknown flag, missing or malformed argument)\n"
+    "  1  usage error (unknown flag, missing or malformed argument; an earlier output\n"
+    "     that only --overwrite, or --resume, may replace)\n"
     "  2  bad input (unreadable or invalid file, config key or value)\n"
     "  3  runtime or numerical failure (failed solve, non-finite loss, write error)\n"
     "  130 interrupted\n";

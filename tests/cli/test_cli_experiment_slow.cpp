@@ -105,9 +105,17 @@ TEST(CliExperiment, RunsEndToEndWritesTheTablesAndSkipsWhatIsDone) {
     EXPECT_NE((r.out + r.err).find(step), std::string::npos) << step << " not reported in:\n" << r.out << r.err;
   EXPECT_EQ(readText(out / "results" / "metrics.md"), table);
 
-  // A training done again (its marker changes) is evaluated again.
+  // A training to be done again whose result another one was warm-started from: the
+  // experiment refuses before training anything, naming the run it would replace.
   fs::remove_all(out / "njf");
-  r = runTrj("--threads 1 experiment --config " + config, 600);
+  r = runTrj("-q --log-level warn --threads 1 experiment --config " + config, 600);
+  EXPECT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_EQ(r.errLines(), 1) << r.err;
+  EXPECT_NE(r.err.find((out / "trj").string() + ": holds 'train trj' finished from a warm start (njf)"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(out / "njf")) << "nothing is trained before the refusal";
+  // With --overwrite both train again and are evaluated again.
+  r = runTrj("--threads 1 experiment --overwrite --config " + config, 600);
   ASSERT_EQ(r.exitCode, 0) << r.err;
   EXPECT_EQ((r.out + r.err).find("eval test (all): done"), std::string::npos) << r.err;
   EXPECT_EQ(readText(out / "results" / "metrics.md"), table) << "the same training gives the same table";

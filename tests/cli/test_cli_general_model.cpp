@@ -3,6 +3,7 @@
 // identity motion on a body it never saw comes out as the input mesh.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -54,4 +55,34 @@ TEST(GeneralModel, RetargetWithoutACheckpointUsesItAndKeepsTheRestPose) {
     // gives 0.1 cm on the test bodies, models/general/metrics.md).
     EXPECT_LT(worst, 0.01) << (*model ? model : "trj.pt") << ": the rest pose moved the mesh by " << worst * 100 << " cm";
   }
+}
+
+// A mesh or motion too large for the memory left is refused before the work starts,
+// with its estimated size: one line, exit 3, no output (not an out-of-memory kill).
+// TRJ_MEMORY_LIMIT_MB stands in for a small machine.
+TEST(GeneralModel, WorkTooLargeForMemoryIsRefusedUpFrontWithItsEstimate) {
+  auto dir = tempDir("cli-memory");
+  const std::string mesh = (dir / "body.obj").string();
+  ASSERT_EQ(runTrj("-q make-mesh body --faces 2000 --out " + mesh).exitCode, 0);
+  ::setenv("TRJ_MEMORY_LIMIT_MB", "20", 1);
+  RunResult r = runTrj("-q --log-level warn --threads 1 retarget --motion walk --frames 4 --mesh " + mesh + " --out " + (dir / "out").string());
+  ::unsetenv("TRJ_MEMORY_LIMIT_MB");
+  EXPECT_EQ(r.exitCode, 3) << r.err;
+  EXPECT_EQ(r.errLines(), 1) << r.err;
+  EXPECT_NE(r.err.find(mesh + ": needs about "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(" MB to retarget its 2032 faces, but only 20.0 MB is available"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out" / "body"));
+
+  // A built-in motion of a billion frames: about 8 kB a frame.
+  r = runTrj("-q --log-level warn --threads 1 retarget --motion walk --frames 1000000000 --mesh " + mesh + " --out " + (dir / "long").string());
+  EXPECT_EQ(r.exitCode, 3) << r.err;
+  EXPECT_EQ(r.errLines(), 1) << r.err;
+  EXPECT_NE(r.err.find("walk: needs about 8.00 TB for 1000000000 frames of motion"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "long" / "body"));
+
+  // With the limit raised past the estimate, the same mesh retargets.
+  ::setenv("TRJ_MEMORY_LIMIT_MB", "200", 1);
+  r = runTrj("-q --threads 1 retarget --motion walk --frames 4 --mesh " + mesh + " --out " + (dir / "out").string());
+  ::unsetenv("TRJ_MEMORY_LIMIT_MB");
+  EXPECT_EQ(r.exitCode, 0) << r.err;
 }

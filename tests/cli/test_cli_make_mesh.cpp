@@ -119,13 +119,21 @@ TEST(CliMakeMesh, BadArgumentsGiveTheDocumentedExitCodeAndOneLine) {
   for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename(), "file");
 }
 
-TEST(CliMakeMesh, AnExistingOutputIsReplacedAtomically) {
+TEST(CliMakeMesh, AnExistingOutputIsReplacedOnlyWithOverwriteAndAtomically) {
   auto dir = tempDir("cli-make-mesh-again");
   const fs::path out = dir / "mesh.obj";
   std::ofstream(out) << "previous content\n";
-  const Mesh pawn = makeMesh("pawn --level 1", out);
+  RunResult refused = runTrj("-q make-mesh pawn --level 1 --out " + out.string(), 60);
+  EXPECT_EQ(refused.exitCode, 1) << refused.err;
+  EXPECT_EQ(refused.errLines(), 1) << refused.err;
+  EXPECT_NE(refused.err.find(out.string() + ": exists (pass --overwrite"), std::string::npos) << refused.err;
+  std::ifstream kept(out);
+  std::string line;
+  std::getline(kept, line);
+  EXPECT_EQ(line, "previous content");
+  const Mesh pawn = makeMesh("pawn --level 1 --overwrite", out);
   EXPECT_EQ(pawn.numFaces(), 80);
-  const Mesh body = makeMesh("body --faces 500", out);
+  const Mesh body = makeMesh("body --faces 500 --overwrite", out);
   EXPECT_EQ(body.numFaces(), 508);
   for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename(), "mesh.obj") << "no temporary is left";
 }

@@ -68,6 +68,16 @@ TEST(CliRender, Pc2AnimationWithContactSheetAndGif) {
   EXPECT_EQ(std::string(magic, 6), "GIF89a");
   EXPECT_FALSE(fs::exists(dir / "anim" / "frames"));  // --no-png
   EXPECT_EQ(countFiles(dir / "anim"), 2);
+  // A second render into the folder is refused (exit 1, naming it and what is
+  // there) and leaves the first one as it was.
+  const auto sheetBefore = fs::last_write_time(dir / "anim" / "contact_sheet.png");
+  r = runTrj("-q --threads 1 render " + (dir / "s.obj").string() + " --pc2 " + (dir / "a.pc2").string() +
+             " --size 40x40 --contact-sheet 4 --gif --no-png --out-dir " + (dir / "anim").string());
+  EXPECT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_EQ(r.errLines(), 1) << r.err;
+  EXPECT_NE(r.err.find((dir / "anim").string() + ": holds an earlier preview (contact_sheet.png, preview.gif); pass --overwrite"),
+            std::string::npos) << r.err;
+  EXPECT_EQ(fs::last_write_time(dir / "anim" / "contact_sheet.png"), sheetBefore);
 
   // Every 3rd frame as PNG: frames 0, 3, 6, 9.
   r = runTrj("-q --threads 1 render " + (dir / "s.obj").string() + " --pc2 " + (dir / "a.pc2").string() +
@@ -79,6 +89,12 @@ TEST(CliRender, Pc2AnimationWithContactSheetAndGif) {
     EXPECT_TRUE(fs::exists(dir / "every" / "frames" / name)) << name;
   }
   EXPECT_EQ(countFiles(dir / "every"), 4);
+  // --overwrite replaces the frames whole: every 6th frame leaves no frame 3 or 9 behind.
+  r = runTrj("-q --threads 1 render " + (dir / "s.obj").string() + " --pc2 " + (dir / "a.pc2").string() +
+             " --size 32x32 --frames 6 --overwrite --out-dir " + (dir / "every").string());
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_EQ(countFiles(dir / "every"), 2);
+  EXPECT_TRUE(fs::exists(dir / "every" / "frames" / "frame_00006.png"));
 }
 
 TEST(CliRender, BadInputsGiveOneLineAndExitCode2) {

@@ -465,6 +465,35 @@ TEST_F(CliRetarget, EveryMotionSourceRetargets) {
   checkOutputs(dir / "bvh" / "body", m, 21, "");
 }
 
+// An earlier result is never replaced by accident (a 70-frame animation.pc2 once
+// became a 20-frame one, exit 0): exit 1 naming the mesh's folder, the earlier
+// files untouched; --overwrite replaces the folder whole (no OBJ sequence of the
+// earlier run left beside the new PC2), and no staging folder is left.
+TEST_F(CliRetarget, AnEarlierResultIsReplacedOnlyWithOverwrite) {
+  Mesh m = capsuleLike();
+  const std::string mesh = (dir / "body.obj").string();
+  writeObj(mesh, m);
+  const fs::path out = dir / "out";
+  RunResult r = retarget("--motion walk --frames 14 --obj-seq --mesh " + mesh + " --out " + out.string());
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  checkOutputs(out / "body", m, 14, "");
+  const std::string before = slurp(out / "body" / "animation.pc2");
+
+  r = retarget("--motion walk --frames 6 --mesh " + mesh + " --out " + out.string());
+  EXPECT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_EQ(r.errLines(), 1) << r.err;
+  EXPECT_NE(r.err.find((out / "body").string() + ": holds an earlier result of this mesh (pass --overwrite"),
+            std::string::npos) << r.err;
+  EXPECT_EQ(slurp(out / "body" / "animation.pc2"), before);
+  EXPECT_EQ(readPc2((out / "body" / "animation.pc2").string()).numSamples(), 14);
+
+  r = retarget("--motion walk --frames 6 --overwrite --mesh " + mesh + " --out " + out.string());
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  checkOutputs(out / "body", m, 6, "");
+  EXPECT_FALSE(fs::exists(out / "body" / "obj")) << "the earlier run's OBJ sequence was left behind";
+  for (const auto& e : fs::directory_iterator(out)) EXPECT_EQ(e.path().filename(), "body") << "left in --out";
+}
+
 // --jobs: several meshes at once give what one at a time gives (to float rounding:
 // the products run on another thread count), every mesh's outputs are complete,
 // and a bad mesh among them still gives one line, exit 2 and no folder of its own.
@@ -584,6 +613,18 @@ TEST(CliEval, TablesAndContactSheetsForTwoMethods) {
     EXPECT_GE(sheet.height, 64) << c;
   }
   for (const auto& f : filesBelow(out)) EXPECT_EQ(f.filename().string().find(".tmp"), std::string::npos) << f;
+  // Evaluating into the same folder again: refused (exit 1) unless --overwrite.
+  const std::string evalArgs = "-q --threads 1 eval --dataset " + data + " --checkpoint " + njfCk +
+                               " --set preview=false --out " + out.string();
+  r = runTrj(evalArgs, 300);
+  EXPECT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_NE(r.err.find(out.string() + ": holds an earlier evaluation (metrics.md, metrics.csv, drift.md, drift.csv, preview)"),
+            std::string::npos) << r.err;
+  EXPECT_EQ(slurp(out / "metrics.md"), md);
+  r = runTrj(evalArgs + " --overwrite", 300);
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_EQ(slurp(out / "metrics.md").find("TRJ"), std::string::npos) << "replaced by the NJF-only table";
+  EXPECT_FALSE(fs::exists(out / "preview")) << "the earlier previews were left beside a table without them";
 
   // The ablation rows: TRJ without its residual, and with beta' predicted from the
   // mesh as a user's mesh gets it; NJF(M_t) reads no betas and gets neither.

@@ -34,4 +34,9 @@ TEST(CliTrain, ConfigErrorsNameTheKeyAndExit2) {
   expectBad((dir / "nonexistent.json").string(), "nonexistent.json: no such file");
   expectBad(writeTextFile(dir / "syntax.json", "{\"data\": {\"dataset\": \"x\"},, }"), "syntax.json:1:");
   expectBad(writeTextFile(dir / "ok.json", R"({"data": {"dataset": "x"}})"), "unknown key 'optim.nope'", "--set optim.nope=1");
+  // A 64-bit value for a 32-bit key is refused by name, not wrapped (5000000000 would
+  // become 705032704): a key with a range says the range, one without says the width.
+  expectBad((dir / "ok.json").string(), "key 'epochs': value 5e+09 is out of range", "--set epochs=5000000000");
+  expectBad((dir / "ok.json").string(), "key 'data.max_sequences': value 5000000000 is out of range (expected a 32-bit integer",
+            "--set data.max_sequences=5000000000");
 }

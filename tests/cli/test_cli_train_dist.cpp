@@ -104,8 +104,8 @@ TEST(CliTrainDistributed, ARunFolderRank0CannotUseStopsEveryRank) {
   const int r0 = startRank(args, 0, 2, port, log0), r1 = startRank(args, 1, 2, port, log1);
   const std::optional<int> rc0 = waitFor(r0, 60), rc1 = waitFor(r1, 60);
   ASSERT_TRUE(rc0 && rc1) << "a rank did not stop";
-  EXPECT_EQ(*rc0, 2) << slurp(log0);
+  EXPECT_EQ(*rc0, 1) << slurp(log0);  // an earlier output, not replaced without --overwrite
   EXPECT_NE(slurp(log0).find("already holds a run"), std::string::npos) << slurp(log0);
-  EXPECT_EQ(*rc1, 2) << slurp(log1);
+  EXPECT_EQ(*rc1, 1) << slurp(log1);
   EXPECT_NE(slurp(log1).find("rank 0: stopped: it could not use the run folder"), std::string::npos) << slurp(log1);
 }

@@ -28,7 +28,7 @@ TEST(CliTrain, MakeDatasetThenTrainAFewSteps) {
   const std::string ds = makeWalkDataset(dir, 1, 20);
   // A second run refuses to overwrite the dataset.
   RunResult r = runTrj("-q make-dataset --config " + ds + " --out " + (dir / "data").string());
-  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.err.find("already holds a dataset"), std::string::npos) << r.err;
   r = runTrj("info " + (dir / "data").string());
   EXPECT_EQ(r.exitCode, 0) << r.err;
@@ -42,9 +42,20 @@ TEST(CliTrain, MakeDatasetThenTrainAFewSteps) {
   EXPECT_TRUE(std::filesystem::exists(dir / "run" / "checkpoints" / "latest.pt"));
   EXPECT_TRUE(std::filesystem::exists(dir / "run" / "config.json"));
   EXPECT_TRUE(std::filesystem::exists(dir / "run" / "metrics.jsonl"));
+  // One step, less than an epoch: the summary gives that step's windows, not a
+  // "first epoch 0, last 0" for epochs that never completed.
+  r = runTrj("--threads 1 train --config " + tc + " --set max_steps=1 --out " + (dir / "one").string() +
+             " --result " + (dir / "one.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE((r.out + r.err).find("over the 1 window of epoch 1 (unfinished)"), std::string::npos) << r.out << r.err;
+  EXPECT_EQ((r.out + r.err).find("epoch 0"), std::string::npos) << r.out << r.err;
+  const nlohmann::json one = nlohmann::json::parse(std::ifstream(dir / "one.json"));
+  EXPECT_EQ(one.at("epochs"), 0);
+  EXPECT_EQ(one.at("partial_epoch_windows"), 1);
+  EXPECT_GT(one.at("partial_epoch_vertex_loss").get<double>(), 0.0);
   // The run folder is not overwritten by accident.
   r = runTrj("-q --threads 1 train --config " + tc + " --out " + (dir / "run").string());
-  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
 }
 

@@ -86,11 +86,21 @@ TEST(Experiment, TrainsSourcesFirstWritesTheTableAndSkipsWhatIsDone) {
   EXPECT_FALSE(contains(runExperiment(fine, "test", false).skipped, "train ft"));
   EXPECT_TRUE(contains(runExperiment(fine, "test", false).skipped, "train ft"));
   fs::copy_file(dir / "out" / "trj" / "checkpoints" / "best.pt", dir / "source.pt", fs::copy_options::overwrite_existing);
-  EXPECT_FALSE(contains(runExperiment(fine, "test", false).skipped, "train ft"));
+  // Retraining replaces a finished run: only when asked, else exit 1 naming it.
+  try {
+    runExperiment(fine, "test", false);
+    ADD_FAILURE() << "a stale run was retrained without --overwrite";
+  } catch (const OutputExists& e) {
+    EXPECT_NE(std::string(e.what()).find("out-ft/ft: holds 'train ft' finished with other settings"), std::string::npos) << e.what();
+    EXPECT_EQ(e.code(), ExitCode::usage);
+  }
+  EXPECT_TRUE(fs::exists(dir / "out-ft" / "ft" / "done.json"));
+  EXPECT_FALSE(contains(runExperiment(fine, "test", false, "", /*overwrite=*/true).skipped, "train ft"));
 
   // NJF's config changes: NJF trains again, and so does TRJ, which starts from it.
   writeJsonFile(dir / "njf.json", test::tinyTrainJson("njf", 4, 16));
-  ExperimentResult third = runExperiment(c, "test", false);
+  EXPECT_THROW(runExperiment(c, "test", false), OutputExists);
+  ExperimentResult third = runExperiment(c, "test", false, "", /*overwrite=*/true);
   EXPECT_TRUE(contains(third.skipped, "dataset"));
   EXPECT_FALSE(contains(third.skipped, "train njf"));
   EXPECT_FALSE(contains(third.skipped, "train trj"));

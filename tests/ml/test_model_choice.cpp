@@ -77,7 +77,7 @@ TEST(ExportModel, KeepsTheModelAndMetaDropsTheTrainingState) {
   ASSERT_EQ(pa.size(), pb.size());
   for (const auto& item : pa) EXPECT_TRUE(torch::equal(item.value(), pb[item.key()])) << item.key();
   // Nothing is overwritten unless asked.
-  EXPECT_THROW(exportModel(in, out), InputError);
+  EXPECT_THROW(exportModel(in, out), OutputExists);
   EXPECT_NO_THROW(exportModel(in, out, true));
 }
 

@@ -166,7 +166,13 @@ TEST(Train, RefusesToOverwriteARunAndNamesTheFolder) {
   train(c, quiet((dir / "run").string()));
   TrainOptions o = quiet((dir / "run").string());
   o.overwrite = false;
-  EXPECT_THROW(train(c, o), InputError);
+  try {
+    train(c, o);
+    ADD_FAILURE() << "an existing run was replaced without overwrite";
+  } catch (const OutputExists& e) {
+    EXPECT_NE(std::string(e.what()).find((dir / "run").string() + ": run folder already holds a run"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Train, NonFiniteLossStopsTheRunAndKeepsTheLastGoodCheckpoint) {

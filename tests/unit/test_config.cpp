@@ -127,3 +127,45 @@ TEST(Config, ArraysOfSectionsReadWriteAndNameTheElement) {
   EXPECT_EQ(listError(R"({"layers": [3]})"), "c.json: key 'layers[0]' must be an object, got 3");
   EXPECT_EQ(listError(R"({"layers": {"width": 3}})"), "c.json: key 'layers': expected an array of objects, got {\"width\":3}");
 }
+
+// Integers too large for their field are range errors that name the key, never a
+// silent wrap (a `--set frames=5000000000` once became 705032704).
+namespace {
+struct Wide {
+  int frames = 10;
+  int64_t steps = 0;
+  std::vector<int> widths{1};
+  void visit(ConfigVisitor& v) {
+    v.field("frames", frames, "an int field");
+    v.field("steps", steps, "a 64-bit field");
+    v.field("widths", widths, "a list of ints");
+  }
+};
+std::string wideError(const std::string& text) {
+  try {
+    parseConfig<Wide>(parseJsonText(text, "w.json"), "w.json");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Config, IntegersThatDoNotFitAreRefusedByKey) {
+  EXPECT_EQ(wideError(R"({"frames": 5000000000})"),
+            "w.json: key 'frames': value 5000000000 is out of range (expected a 32-bit integer, at most 2147483647)");
+  EXPECT_EQ(wideError(R"({"frames": -5000000000})"),
+            "w.json: key 'frames': value -5000000000 is out of range (expected a 32-bit integer, at most 2147483647)");
+  EXPECT_EQ(wideError(R"({"steps": 18446744073709551615})"),
+            "w.json: key 'steps': value 18446744073709551615 is out of range (expected a 64-bit integer)");
+  EXPECT_NE(wideError(R"({"steps": 1e30})").find("key 'steps': value 1e+30 is out of range"), std::string::npos)
+      << wideError(R"({"steps": 1e30})");
+  EXPECT_NE(wideError(R"({"widths": [4, 5000000000]})").find("key 'widths': expected a list of 32-bit integers"),
+            std::string::npos);
+  // The largest values that fit are read exactly.
+  Wide w = parseConfig<Wide>(parseJsonText(R"({"frames": 2147483647, "steps": 9223372036854775807,
+                                               "widths": [2147483647, -2147483648]})", "w.json"), "w.json");
+  EXPECT_EQ(w.frames, 2147483647);
+  EXPECT_EQ(w.steps, INT64_MAX);
+  EXPECT_EQ(w.widths, (std::vector<int>{2147483647, -2147483648}));
+}

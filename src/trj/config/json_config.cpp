@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "trj/core/atomic_file.hpp"
 
@@ -74,8 +75,13 @@ void ConfigVisitor::field(const std::string& key, bool& value, const char*) {
 }
 
 void ConfigVisitor::field(const std::string& key, int& value, const char* help, Range range) {
+  // Read as 64 bits, then refuse what an int cannot hold instead of wrapping it.
   int64_t v = value;
   field(key, v, help, range);
+  if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+    throw InputError(origin_, "key '" + fullKey(key) + "': value " + std::to_string(v) +
+                                  " is out of range (expected a 32-bit integer, at most " +
+                                  std::to_string(std::numeric_limits<int>::max()) + ")");
   value = int(v);
 }
 
@@ -84,6 +90,15 @@ void ConfigVisitor::field(const std::string& key, int64_t& value, const char*, R
   if (const json* j = find(key)) {
     if (!j->is_number_integer() && !(j->is_number_float() && std::floor(j->get<double>()) == j->get<double>()))
       typeError(key, "an integer", *j);
+    // JSON holds integers beyond 64 bits as unsigned or as doubles (1e30): refuse
+    // them by name rather than convert with a wrap (or undefined behaviour).
+    constexpr double kLimit = 9223372036854775807.0;  // 2^63, as a double
+    const bool tooLarge = j->is_number_unsigned() ? j->get<uint64_t>() > uint64_t(std::numeric_limits<int64_t>::max())
+                          : j->is_number_float()  ? !(std::fabs(j->get<double>()) < kLimit)
+                                                  : false;
+    if (tooLarge)
+      throw InputError(origin_, "key '" + fullKey(key) + "': value " + j->dump() +
+                                    " is out of range (expected a 64-bit integer)");
     value = j->is_number_integer() ? j->get<int64_t>() : int64_t(j->get<double>());
     checkRange(key, double(value), range);
   }
@@ -142,8 +157,15 @@ void ConfigVisitor::field(const std::string& key, std::vector<double>& value, co
 
 void ConfigVisitor::field(const std::string& key, std::vector<int>& value, const char*) {
   if (mode_ == Mode::write) { known_.push_back(key); json_[key] = value; return; }
-  readList(find(key), value, [](const json& e) { return e.is_number_integer(); },
-           [&](const json& j) { typeError(key, "a list of integers", j); });
+  // Each element must fit an int: a larger one is a type error, not a wrap.
+  readList(find(key), value,
+           [](const json& e) {
+             return e.is_number_integer() &&
+                    (e.is_number_unsigned() ? e.get<uint64_t>() <= uint64_t(std::numeric_limits<int>::max())
+                                            : e.get<int64_t>() >= std::numeric_limits<int>::min() &&
+                                                  e.get<int64_t>() <= std::numeric_limits<int>::max());
+           },
+           [&](const json& j) { typeError(key, "a list of 32-bit integers", j); });
 }
 
 void ConfigVisitor::finish() {

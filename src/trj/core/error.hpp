@@ -36,6 +36,14 @@ class UsageError : public Error {
   explicit UsageError(const std::string& m) : Error(ExitCode::usage, m) {}
 };
 
+/// An output the command would write exists already and the command line did not
+/// say to replace it (exit 1, like any other missing flag). The message names the
+/// file or folder and what to pass.
+class OutputExists : public UsageError {
+ public:
+  OutputExists(const std::string& path, const std::string& what) : UsageError(path + ": " + what) {}
+};
+
 /// Input the user gave is unreadable or invalid (exit 2). Build the message with
 /// `where` = "path", "path:line", "path: entry 'poses'" or "config key 'train.lr'".
 class InputError : public Error {

@@ -7,6 +7,7 @@
 
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
+#include "trj/core/outputs.hpp"
 #include "trj/eval/metrics.hpp"
 #include "trj/render/animation.hpp"
 #include "trj/render/preview.hpp"
@@ -27,7 +28,16 @@ Vertices frameOf(const torch::Tensor& X, int64_t t) {
 }
 }  // namespace
 
-EvalResult evaluate(const EvalConfig& cfg, bool progress) {
+EvalResult evaluate(const EvalConfig& cfg, bool progress, bool overwrite) {
+  {
+    std::string found;
+    for (const char* f : {"metrics.md", "metrics.csv", "drift.md", "drift.csv", "preview"})
+      if (outputExists((fs::path(cfg.out) / f).string())) found += (found.empty() ? "" : ", ") + std::string(f);
+    if (!found.empty() && !overwrite)
+      throw OutputExists(cfg.out, "holds an earlier evaluation (" + found + "); pass --overwrite to replace it, or another --out");
+    std::error_code ec;
+    fs::remove_all(fs::path(cfg.out) / "preview", ec);  // no category's preview left from an earlier run
+  }
   Dataset dataset = openDataset(cfg.dataset);
   std::vector<int> indices;
   std::map<std::string, int> perCategory;

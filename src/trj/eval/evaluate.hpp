@@ -18,7 +18,9 @@ struct EvalResult {
 };
 
 /// Runs the evaluation. Throws InputError for a bad dataset, checkpoint or a
-/// checkpoint whose skeleton or pose size does not fit the dataset.
-EvalResult evaluate(const EvalConfig& config, bool progress = true);
+/// checkpoint whose skeleton or pose size does not fit the dataset. Earlier tables
+/// or previews in config.out are replaced only with `overwrite`, else OutputExists
+/// (exit 1) names the folder before any work.
+EvalResult evaluate(const EvalConfig& config, bool progress = true, bool overwrite = false);
 
 }  // namespace trj

@@ -331,7 +331,7 @@ class ParallelTrainer {
 }  // namespace
 
 ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& origin, bool progress,
-                               const std::string& trjExecutable) {
+                               const std::string& trjExecutable, bool overwrite) {
   auto t0 = std::chrono::steady_clock::now();
   ExperimentResult result;
   const fs::path out(cfg.out);
@@ -349,6 +349,9 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
     result.skipped.push_back("dataset");
     spdlog::info("dataset: done ({}), skipped", (out / "data").string());
   } else {
+    if (!overwrite && (fs::exists(dmarker, ec) || fs::exists(out / "data" / "manifest.json", ec)))
+      throw OutputExists((out / "data").string(), "holds the experiment's dataset made with other settings (pass "
+                                                  "--overwrite to make it again and retrain what used it, or another --out)");
     spdlog::info("dataset: making {}", (out / "data").string());
     MakeDatasetResult r = makeDataset(dcfg, /*overwrite=*/true, progress);
     markDone(dmarker, dsettings, {{"sequences", r.sequences}, {"frames", r.frames}, {"seconds", r.seconds}});
@@ -403,6 +406,11 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
       const bool stale = fs::exists(p.marker, ec);  // finished, but with other settings
       p.options.resume = !stale && fs::exists(p.run / "checkpoints" / "latest.pt", ec) && sameRunConfig(p.run, p.config);
       p.options.overwrite = !p.options.resume;
+      if (!p.options.resume && !overwrite && fs::exists(p.run / "config.json", ec))
+        throw OutputExists(p.run.string(), std::string("holds 'train ") + p.name + "' " +
+                                               (stale ? "finished" : "started") +
+                                               " with other settings (its config, dataset or warm start changed; pass "
+                                               "--overwrite to train it again, or another --out)");
     }
     return p;
   };
@@ -413,15 +421,44 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
     } else {
       markDone(p.marker, p.settings, {{"steps", r->steps}, {"epochs", r->epochs}, {"seconds", r->seconds},
                                       {"first_epoch_vertex_loss", r->firstEpochVertexLoss},
-                                      {"last_epoch_vertex_loss", r->lastEpochVertexLoss}});
-      spdlog::info("train {}: {} steps in {:.0f} s, mean vertex loss {:.3g} -> {:.3g}", p.name, r->steps, r->seconds,
-                   r->firstEpochVertexLoss, r->lastEpochVertexLoss);
+                                      {"last_epoch_vertex_loss", r->lastEpochVertexLoss},
+                                      {"partial_epoch_windows", r->partialEpochWindows},
+                                      {"partial_epoch_vertex_loss", r->partialEpochVertexLoss}});
+      spdlog::info("train {}: {} steps in {:.0f} s, {}", p.name, r->steps, r->seconds, describeVertexLoss(*r));
     }
     finishedRun[p.group][p.stem] = p.run;
   };
   auto started = [](const PreparedRun& p) {
     spdlog::info("train {}: {}", p.name, p.options.resume ? "resuming" : "starting");
   };
+
+  // Refused before anything trains: a run this experiment would train again over a
+  // finished or started one of other settings (prepare throws OutputExists), also
+  // when that is only because its warm-start source trains again first.
+  if (!overwrite) {
+    for (const auto& group : groups) {
+      std::set<std::string> retraining;  // config stems of this group that will train
+      for (const auto& tc : trainOrder) {
+        const std::string stem = stemOf(tc);
+        const auto source = sources.find(stem);
+        if (source != sources.end() && retraining.count(source->second)) {
+          // Its source's new done marker makes it stale, unless it never finished
+          // (then it resumes or starts, as prepare would decide, with the same config).
+          const fs::path run = out / (stem + (group.empty() ? "" : "-" + group));
+          if (fs::exists(run / "done.json", ec))
+            throw OutputExists(run.string(), "holds 'train " + run.filename().string() + "' finished from a warm start " +
+                                                 "(" + source->second + ") that this experiment trains again; pass " +
+                                                 "--overwrite to train both again, or another --out");
+          retraining.insert(stem);
+          continue;
+        }
+        const PreparedRun p = prepare(group, tc);
+        if (!p.done) retraining.insert(stem);
+        finishedRun[group][stem] = p.run;  // for its dependents' markers, when done
+      }
+    }
+    finishedRun.clear();
+  }
 
   if (cfg.jobs <= 1 || trjExecutable.empty()) {
     if (cfg.jobs > 1) spdlog::warn("jobs {}: no trj executable to run trainings with, training one at a time", cfg.jobs);
@@ -514,7 +551,7 @@ ExperimentResult runExperiment(const ExperimentConfig& cfg, const std::string& o
         result.skipped.push_back("eval " + split + " " + e.out);
         spdlog::info("eval {} ({}): done, skipped", split, group.empty() ? "all" : group);
       } else {
-        EvalResult r = evaluate(e, progress);
+        EvalResult r = evaluate(e, progress, /*overwrite=*/true);  // the experiment's own, stale results
         rows = r.results;
         splitResult.files.insert(splitResult.files.end(), r.files.begin(), r.files.end());
         markDone(emarker, esettings, methodResultsToJson(rows));

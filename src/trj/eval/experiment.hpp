@@ -75,7 +75,10 @@ std::map<std::string, std::string> warmStartSources(const ExperimentConfig& conf
 /// jobs > 1, a failed training's error line and exit code, naming its log.
 /// `trjExecutable` is the trj binary that runs trainings when jobs > 1 (the CLI
 /// passes its own); empty: trainings run in this process whatever jobs says.
+/// A dataset or training that finished (or started) with other settings is made
+/// again only with `overwrite`; otherwise OutputExists (exit 1) names its folder
+/// before it is touched. Evaluation tables always follow the runs (they are derived).
 ExperimentResult runExperiment(const ExperimentConfig& config, const std::string& origin, bool progress = true,
-                               const std::string& trjExecutable = "");
+                               const std::string& trjExecutable = "", bool overwrite = false);
 
 }  // namespace trj

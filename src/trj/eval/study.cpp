@@ -292,7 +292,7 @@ std::string studyCsv(const StudyConfig& config, const std::vector<StudyRow>& row
 }
 
 StudyResult runStudy(const StudyConfig& cfg, const std::string& origin, bool progress,
-                     const std::string& trjExecutable) {
+                     const std::string& trjExecutable, bool overwrite) {
   const auto t0 = std::chrono::steady_clock::now();
   const nlohmann::json base = readJsonFile(cfg.experiment);
   // The cells: the cross product of the factors' levels, the first factor slowest.
@@ -330,7 +330,7 @@ StudyResult runStudy(const StudyConfig& cfg, const std::string& origin, bool pro
       const std::string where = origin + " (cell " + cellFolder(levelNames) + ", seed " + std::to_string(seed) + ")";
       ExperimentConfig e = parseConfig<ExperimentConfig>(j, where);
       spdlog::info("study: run {}/{}: {}", ++done, total, e.out);
-      ExperimentResult r = runExperiment(e, where, progress, trjExecutable);
+      ExperimentResult r = runExperiment(e, where, progress, trjExecutable, overwrite);
       runs.push_back(r.bySplit);
     }
     std::vector<StudyRow> rows = summariseCell(levelNames, runs, cfg.splits);

@@ -100,8 +100,8 @@ struct StudyResult {
 /// Runs (or resumes) every cell and seed, then writes the summary. `origin` names
 /// the config in errors. Throws InputError for a bad config or base experiment,
 /// and what the experiments throw. `trjExecutable`: as runExperiment's (the
-/// experiments' `jobs`).
+/// experiments' `jobs`); `overwrite`: as runExperiment's.
 StudyResult runStudy(const StudyConfig& config, const std::string& origin, bool progress = true,
-                     const std::string& trjExecutable = "");
+                     const std::string& trjExecutable = "", bool overwrite = false);
 
 }  // namespace trj

@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <map>
+#include <optional>
 #include <set>
+#include <type_traits>
 
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
@@ -43,13 +46,46 @@ const nlohmann::json& need(const nlohmann::json& j, const std::string& key, cons
   if (it == j.end()) throw InputError(where, "missing key '" + key + "'");
   return *it;
 }
+// An int, or nothing for what an int cannot hold: nlohmann's get<int> wraps a large
+// integer and converts a double out of range with undefined behaviour. Whole-number
+// doubles (2.0) are ints; fractions and booleans are not.
+std::optional<int> asInt(const nlohmann::json& v) {
+  constexpr int lo = std::numeric_limits<int>::min(), hi = std::numeric_limits<int>::max();
+  if (v.is_number_unsigned()) return v.get<uint64_t>() <= uint64_t(hi) ? std::optional<int>(int(v.get<uint64_t>())) : std::nullopt;
+  if (v.is_number_integer()) {
+    const int64_t i = v.get<int64_t>();
+    return i >= lo && i <= hi ? std::optional<int>(int(i)) : std::nullopt;
+  }
+  if (v.is_number_float()) {
+    const double d = v.get<double>();
+    return d >= lo && d <= hi && d == std::floor(d) ? std::optional<int>(int(d)) : std::nullopt;
+  }
+  return std::nullopt;
+}
 template <typename T>
 T get(const nlohmann::json& j, const std::string& key, const std::string& where) {
   const auto& v = need(j, key, where);
-  try {
-    return v.get<T>();
-  } catch (const nlohmann::json::exception&) {
-    throw InputError(where, "key '" + key + "' has the wrong type: " + v.dump());
+  if constexpr (std::is_same_v<T, int>) {
+    if (const auto i = asInt(v)) return *i;
+    throw InputError(where, "key '" + key + "' must be a 32-bit integer, got " + v.dump());
+  } else if constexpr (std::is_same_v<T, std::vector<int>>) {
+    std::vector<int> out;
+    const auto bad = [&] { return InputError(where, "key '" + key + "' must be a list of 32-bit integers, got " + v.dump()); };
+    if (!v.is_array()) throw bad();
+    for (const auto& e : v) {
+      const auto i = asInt(e);
+      if (!i) throw bad();
+      out.push_back(*i);
+    }
+    return out;
+  } else {
+    if constexpr (std::is_same_v<T, double>)
+      if (!v.is_number()) throw InputError(where, "key '" + key + "' has the wrong type: " + v.dump());
+    try {
+      return v.get<T>();
+    } catch (const nlohmann::json::exception&) {
+      throw InputError(where, "key '" + key + "' has the wrong type: " + v.dump());
+    }
   }
 }
 }  // namespace
@@ -63,11 +99,11 @@ Dataset openDataset(const std::string& folder) {
   d.folder = folder;
   try {
     d.manifest = nlohmann::json::parse(readFile(path));
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for a number such as 1e999
     throw InputError(path, std::string("invalid JSON: ") + e.what());
   }
   const auto& m = d.manifest;
-  if (!m.is_object() || m.value("format", "") != "trj-dataset")
+  if (!m.is_object() || !m.contains("format") || m.at("format") != "trj-dataset")
     throw InputError(path, "not a trj dataset manifest (key 'format' must be \"trj-dataset\")");
   int version = get<int>(m, "version", path);
   if (version != kDatasetVersion)
@@ -140,7 +176,7 @@ DatasetWriter::DatasetWriter(std::string folder, Skeleton skeleton, nlohmann::js
     : folder_(std::move(folder)), skeleton_(std::move(skeleton)), extra_(std::move(extra)), overwrite_(overwrite) {
   std::error_code ec;
   if (fs::exists(fs::path(folder_) / "manifest.json", ec) && !overwrite_)
-    throw InputError(folder_, "already holds a dataset (pass --overwrite to replace it)");
+    throw OutputExists(folder_, "already holds a dataset (pass --overwrite to replace it)");
   fs::create_directories(fs::path(folder_) / "sequences", ec);
   if (ec) throw RuntimeFailure(folder_ + ": cannot create folder: " + ec.message());
 }
@@ -203,10 +239,12 @@ nlohmann::json describeDataset(const Dataset& d) {
     subjects.insert(s.subject);
     frames += s.frames;
   }
+  const auto source = d.manifest.find("source");  // any JSON in a manifest; a string here
   nlohmann::json j = {{"kind", "dataset"},       {"folder", d.folder},
                       {"version", kDatasetVersion}, {"sequences", d.sequences.size()},
                       {"subjects", subjects.size()}, {"frames", frames},
-                      {"joints", d.skeleton.numJoints()}, {"source", d.manifest.value("source", "")}};
+                      {"joints", d.skeleton.numJoints()},
+                      {"source", source != d.manifest.end() && source->is_string() ? source->get<std::string>() : ""}};
   if (!d.sequences.empty()) {
     j["vertices"] = d.sequences[0].vertices;
     j["faces"] = d.sequences[0].faces;

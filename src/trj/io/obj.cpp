@@ -1,5 +1,7 @@
 #include "trj/io/obj.hpp"
 
+#include <filesystem>
+
 #include <tiny_obj_loader.h>
 
 #include <cmath>
@@ -9,6 +11,7 @@
 
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
+#include "trj/core/memory.hpp"
 
 namespace trj {
 
@@ -76,6 +79,11 @@ std::string firstLine(const std::string& s) {
 }  // namespace
 
 Mesh readObj(const std::string& path) {
+  {  // tinyobjloader's arrays take about three times the text beside it
+    std::error_code ec;
+    const uintmax_t size = std::filesystem::file_size(path, ec);
+    if (!ec) requireMemory(4.0 * double(size), path, "to read this OBJ");
+  }
   std::string text = readFile(path);
   if (text.empty()) throw InputError(path, "file is empty");
   size_t probe = std::min<size_t>(text.size(), 4096);

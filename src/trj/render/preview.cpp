@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "trj/core/error.hpp"
+#include "trj/core/outputs.hpp"
 #include "trj/core/progress.hpp"
 #include "trj/core/threads.hpp"
 
@@ -84,6 +85,20 @@ PreviewResult writePreviews(const AnimationRenderer& renderer, const PreviewOpti
   }
   if (!o.pngFrames && !gif && !mp4 && o.contactSheet == 0)
     throw InputError("render", "nothing to write: no PNG frames, contact sheet, GIF or MP4 asked for");
+  {  // Earlier previews are replaced only when asked, and never mixed with these.
+    std::vector<std::string> mine;
+    if (o.pngFrames) mine.push_back("frames/");
+    if (o.contactSheet > 0) mine.push_back("contact_sheet.png");
+    if (gif) mine.push_back(o.name + ".gif");
+    if (mp4) mine.push_back(o.name + ".mp4");
+    std::string found;
+    for (const std::string& f : mine)
+      if (outputExists((dir / f).string())) found += (found.empty() ? "" : ", ") + f;
+    if (!found.empty() && !o.overwrite)
+      throw OutputExists(o.outDir, "holds an earlier preview (" + found + "); pass --overwrite to replace it, or choose another folder");
+    std::error_code ec;
+    if (o.pngFrames) fs::remove_all(dir / "frames", ec);
+  }
 
   const int n = renderer.numFrames();
   std::vector<int> seq;

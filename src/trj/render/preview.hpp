@@ -26,6 +26,9 @@ struct PreviewOptions {
   std::string name = "preview";  ///< base name of the GIF and MP4
   int threads = 0;          ///< worker threads; 0: workerThreads() (the CLI's --threads)
   bool progress = true;     ///< report through trj::Progress
+  /// Replace earlier previews in outDir (frames/ is emptied first); otherwise any of
+  /// the files this call would write that exists is an OutputExists error (exit 1).
+  bool overwrite = false;
 };
 
 /// What writePreviews did.

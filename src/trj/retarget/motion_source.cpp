@@ -7,6 +7,7 @@
 #include "trj/body/bvh_to_smpl.hpp"
 #include "trj/body/pose_coverage.hpp"
 #include "trj/core/error.hpp"
+#include "trj/core/memory.hpp"
 #include "trj/io/bvh.hpp"
 
 namespace fs = std::filesystem;
@@ -28,8 +29,11 @@ Motion loadSourceMotion(const std::string& spec, const MotionSourceOptions& o) {
   for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
   Motion m;
   if (isBuiltinMotion(name) || spec.rfind("builtin:", 0) == 0) {
-    // InputError lists the valid names.
-    m = makeBuiltinMotion(name, o.frames > 0 ? o.frames : 150, o.fps, o.seed);
+    // InputError lists the valid names. About 8 kB a frame: the generator's arrays,
+    // the poses, their features and the tensor the networks read.
+    const int frames = o.frames > 0 ? o.frames : 150;
+    requireMemory(8e3 * frames, spec, "for " + std::to_string(frames) + " frames of motion");
+    m = makeBuiltinMotion(name, frames, o.fps, o.seed);
   } else if (ext == ".npz") {
     m = loadAmass(spec);
     Eigen::Vector3d root = o.restJoints.rows() > 0 ? Eigen::Vector3d(o.restJoints.row(0).transpose()) : Eigen::Vector3d::Zero();

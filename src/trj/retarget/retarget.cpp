@@ -15,8 +15,10 @@
 #include "trj/body/pose_features.hpp"
 #include "trj/body/rotation.hpp"
 #include "trj/core/atomic_file.hpp"
+#include "trj/core/outputs.hpp"
 #include "trj/core/error.hpp"
 #include "trj/core/glob.hpp"
+#include "trj/core/memory.hpp"
 #include "trj/core/progress.hpp"
 #include "trj/core/project_file.hpp"
 #include "trj/io/gltf.hpp"
@@ -97,7 +99,14 @@ CheckpointChoice chooseCheckpoint(const std::vector<std::string>& candidates, co
           true};
 }
 
-std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress) {
+double retargetMemoryEstimate(int64_t faces, const ModelConfig& mc) {
+  int widest = 0;
+  for (const auto* hidden : {&mc.posing_hidden, &mc.residual_hidden})
+    for (int h : *hidden) widest = std::max(widest, h);
+  return 320e6 + double(faces) * (14e3 + 41.0 * widest);
+}
+
+std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress, bool overwrite) {
   RetargetConfig cfg = cfgIn;
   std::vector<std::string> candidates;
   if (!cfg.checkpoint.empty()) candidates.push_back(cfg.checkpoint);
@@ -121,6 +130,10 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
       if (fs::path(meshPaths[i]).stem() == fs::path(meshPaths[k]).stem())
         throw InputError(meshPaths[i], "has the same file name as " + meshPaths[k] +
                                            " (outputs go to <out>/<name>/); rename one or retarget them separately");
+  // Nothing is replaced unless asked: every mesh's folder is checked before any work.
+  for (const std::string& m : meshPaths)
+    refuseToReplace((fs::path(cfg.out) / fs::path(m).stem()).string(), overwrite,
+                    "holds an earlier result of this mesh");
   auto t0 = std::chrono::steady_clock::now();
   LoadedCheckpoint ck = loadCheckpoint(cfg.checkpoint);
   TrjModel model = ck.model;
@@ -158,6 +171,13 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
     auto tm = std::chrono::steady_clock::now();
     TargetMesh target = prepareTargetMesh(path, bboxMin, bboxMax);
     for (const auto& w : target.warnings) spdlog::warn("{}: {}", path, w);
+    {  // Refused before its operators are built. The process (and its 320 MB) is already
+       // running; the meshes retargeted at once share what is left.
+      const int64_t F = target.prepared.numFaces();
+      const double perMesh = retargetMemoryEstimate(F, mc) - 320e6;
+      requireMemory(perMesh * std::max(1, std::min<int>(cfg.jobs, int(meshPaths.size()))), path,
+                    "to retarget its " + std::to_string(F) + " faces" + (cfg.jobs > 1 ? " (with --jobs)" : ""));
+    }
     MeshFeatures features = buildMeshFeatures(target.prepared, mc, cfg.wks_cache, path);
     double prepSeconds = seconds(tm);
     torch::Tensor betas;
@@ -179,26 +199,27 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
     anchorRest /= double(anchor.size());
 
     std::string stem = fs::path(path).stem().string();
-    fs::path dir = fs::path(cfg.out) / stem;
+    // The mesh's outputs are written into a staging folder beside <out>/<name>/
+    // and moved there when all are done: the folder never holds a mix of this run's
+    // files and an earlier one's, and a failure leaves what was there untouched.
+    const fs::path dir = fs::path(cfg.out) / stem;
+    const fs::path stage = temporaryPathFor(dir.string());
     std::error_code ec;
-    const bool dirExisted = fs::exists(dir, ec);
-    const fs::path objTmp = temporaryPathFor((dir / "obj").string());
-    // On failure: no partial OBJ sequence, and no folder this run made.
+    fs::create_directories(stage, ec);
+    if (ec) throw RuntimeFailure(dir.string() + ": cannot create the output folder: " + ec.message());
     struct Cleanup {
-      fs::path dir, objTmp;
-      bool dirExisted, armed = true;
+      fs::path stage;
+      bool armed = true;
       ~Cleanup() {
-        if (!armed) return;
         std::error_code e;
-        fs::remove_all(objTmp, e);
-        if (!dirExisted) fs::remove_all(dir, e);
+        if (armed) fs::remove_all(stage, e);
       }
-    } cleanup{dir, objTmp, dirExisted};
+    } cleanup{stage};
     const int Vout = target.original.numVertices();
     std::unique_ptr<Pc2StreamWriter> pc2;
     std::unique_ptr<GltfAnimationWriter> gltf;
-    if (cfg.outputs.pc2) pc2 = std::make_unique<Pc2StreamWriter>((dir / "animation.pc2").string(), Vout, T);
-    if (cfg.outputs.gltf) gltf = std::make_unique<GltfAnimationWriter>((dir / "animation.glb").string(), target.original, T, mo.fps);
+    if (cfg.outputs.pc2) pc2 = std::make_unique<Pc2StreamWriter>((stage / "animation.pc2").string(), Vout, T);
+    if (cfg.outputs.gltf) gltf = std::make_unique<GltfAnimationWriter>((stage / "animation.glb").string(), target.original, T, mo.fps);
     const int previewEvery = (T + 149) / 150;  // previews keep at most 150 frames in memory
     AnimatedMesh previewMesh;
     previewMesh.F = target.original.F;
@@ -224,7 +245,7 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
               if (cfg.outputs.obj_sequence) {
                 char name[32];
                 std::snprintf(name, sizeof name, "frame_%05d.obj", int(t));
-                writeObj((objTmp / name).string(), {out, target.original.F});
+                writeObj((stage / "obj" / name).string(), {out, target.original.F});
               }
               if (cfg.outputs.preview && t % previewEvery == 0) previewMesh.frames.push_back(out);
             },
@@ -232,18 +253,13 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
     double animateSeconds = seconds(ta);
     if (pc2) pc2->finish();
     if (gltf) gltf->finish();
-    if (cfg.outputs.obj_sequence) {
-      fs::remove_all(dir / "obj", ec);
-      fs::rename(objTmp, dir / "obj", ec);
-      if (ec) throw RuntimeFailure((dir / "obj").string() + ": cannot write the OBJ sequence: " + ec.message());
-    }
     nlohmann::json previewJson = nullptr;
     if (cfg.outputs.preview && !previewMesh.frames.empty()) {
       AnimationStyle style;
       style.width = style.height = cfg.outputs.preview_size;
       AnimationRenderer renderer({previewMesh}, style);
       PreviewOptions po;
-      po.outDir = (dir / "preview").string();
+      po.outDir = (stage / "preview").string();
       po.pngFrames = false;
       po.contactSheet = cfg.outputs.preview_frames;
       po.gif = true;
@@ -278,7 +294,8 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress)
         {"checkpoint", cfg.checkpoint},
         {"checkpoint_choice", choice.reason},
         {"config", configToJson(cfg)}};
-    writeFileAtomic((dir / "summary.json").string(), summary.dump(2) + "\n");
+    writeFileAtomic((stage / "summary.json").string(), summary.dump(2) + "\n");
+    replaceFolder(stage.string(), dir.string());
     cleanup.armed = false;
     spdlog::info("{}: {} frames in {:.1f} s ({:.1f} frames/s) -> {}", path, T, animateSeconds,
                  T / std::max(1e-9, animateSeconds), dir.string());

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "trj/config/model_config.hpp"
 #include "trj/config/retarget_config.hpp"
 
 namespace trj {
@@ -39,12 +40,27 @@ struct CheckpointChoice {
 };
 CheckpointChoice chooseCheckpoint(const std::vector<std::string>& candidates, const std::string& motion);
 
+/// Peak memory (bytes) of retargeting one mesh of `faces` triangles with a model of
+/// these sizes, beside the process's own (LibTorch, the model): per face the
+/// operators, factorisation, WKS eigenpairs, features and a window's Jacobians
+/// (about 14 kB) plus the per-face first-layer parts and inference chunks (about 41
+/// bytes per unit of the widest hidden layer). Fitted to peak RSS measured on this
+/// machine: 2,032 / 8,128 / 18,288 faces at width 256 gave 369 / 507 / 760 MB, and
+/// 13,776 faces at the release's 512, 805 MB; the 320 MB the process itself takes
+/// is included.
+double retargetMemoryEstimate(int64_t faces, const ModelConfig& model);
+
 /// Runs the whole retarget and returns one summary per mesh. Throws InputError for
 /// unreadable inputs (checkpoint, motion, meshes: the first bad mesh stops the run
 /// before any output is written for it), RuntimeFailure for failures while solving
 /// or writing. Outputs are written atomically. With config.jobs > 1, that many meshes
 /// are retargeted at once, each on threads / jobs threads; the first error lets the
 /// meshes already under way finish, starts no other, and is then thrown.
-std::vector<nlohmann::json> retarget(const RetargetConfig& config, bool progress = true);
+/// A mesh's folder that holds anything is replaced only with `overwrite`, else
+/// OutputExists (exit 1) names it before any work; each folder is replaced whole,
+/// when its mesh is done. A mesh whose retargetMemoryEstimate (times the meshes
+/// running at once) exceeds the memory available is refused with RuntimeFailure
+/// naming it and the estimate, before its operators are built.
+std::vector<nlohmann::json> retarget(const RetargetConfig& config, bool progress = true, bool overwrite = false);
 
 }  // namespace trj

@@ -1,7 +1,5 @@
 #include "trj/train/checkpoint.hpp"
 
-#include <unistd.h>
-
 #include <filesystem>
 
 #include "trj/core/atomic_file.hpp"
@@ -25,20 +23,20 @@ void saveCheckpoint(const std::string& path, TrjModel& model, torch::optim::Opti
   archive.write("meta", c10::IValue(meta.dump()));
   for (const auto& [k, t] : tensors)
     if (t.defined()) archive.write("tensor." + k, t);
-  std::error_code ec;
-  fs::create_directories(fs::path(path).parent_path(), ec);
-  std::string tmp = temporaryPathFor(path);
+  // Serialised in memory first: LibTorch's zip writer aborts the process (it throws
+  // from a destructor) when the disk fills mid-write, and it never syncs. The bytes
+  // then go to disk through writeFileAtomic: a temporary, fsync, rename, so that
+  // `path` is the previous checkpoint or the new one, whole, whatever happens.
+  std::string bytes;
   try {
-    archive.save_to(tmp);
+    archive.save_to([&bytes](const void* data, size_t n) {
+      bytes.append(static_cast<const char*>(data), n);
+      return n;
+    });
   } catch (const c10::Error& e) {
-    fs::remove(tmp, ec);
     throw RuntimeFailure(path + ": cannot write checkpoint: " + e.what_without_backtrace());
   }
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw RuntimeFailure(path + ": cannot write checkpoint: " + ec.message());
-  }
+  writeFileAtomic(path, bytes);
 }
 
 LoadedCheckpoint loadCheckpoint(const std::string& path,

@@ -14,7 +14,9 @@
 
 namespace trj {
 
-/// Writes atomically (temporary file, then rename). RuntimeFailure on I/O errors.
+/// Writes atomically (temporary file, fsync, rename): `path` holds the previous
+/// checkpoint or the new one, never part of one. RuntimeFailure naming `path` and the
+/// reason on I/O errors (a full disk, a read-only folder), the previous file kept.
 void saveCheckpoint(const std::string& path, TrjModel& model, torch::optim::Optimizer* optimizer,
                     const nlohmann::json& meta, const std::map<std::string, torch::Tensor>& tensors);
 

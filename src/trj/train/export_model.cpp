@@ -11,7 +11,7 @@ namespace trj {
 
 ExportedModel exportModel(const std::string& in, const std::string& out, bool overwrite) {
   std::error_code ec;
-  if (!overwrite && fs::exists(out, ec)) throw InputError(out, "exists (pass --overwrite to replace it)");
+  if (!overwrite && fs::exists(out, ec)) throw OutputExists(out, "exists (pass --overwrite to replace it)");
   LoadedCheckpoint ck = loadCheckpoint(in);
   nlohmann::json meta = ck.meta;
   meta["exported_from"] = in;

@@ -1,7 +1,12 @@
 #include "trj/train/run_files.hpp"
 
+#include <fcntl.h>
 #include <spdlog/spdlog.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 
 #include "trj/core/atomic_file.hpp"
@@ -48,17 +53,55 @@ RunFiles::RunFiles(const std::string& dir)
       best((fs::path(dir) / "checkpoints" / "best.pt").string()),
       validation((fs::path(dir) / "validation.jsonl").string()) {}
 
+namespace {
+
+// Throws InputError naming the run folder when this process cannot write there (a
+// read-only mount, no permission), before any data is prepared: checked on the
+// folder and its checkpoints/ when they exist, else on the nearest folder above.
+void requireWritable(const RunFiles& run) {
+  std::error_code ec;
+  fs::path folder = fs::absolute(run.folder, ec);
+  if (ec) folder = run.folder;
+  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec))
+    throw InputError(run.folder, "is a file, expected a run folder");
+  fs::path existing = folder;
+  while (!fs::exists(existing, ec) && existing.has_parent_path() && existing.parent_path() != existing)
+    existing = existing.parent_path();
+  std::vector<fs::path> checked{existing};
+  if (existing == folder && fs::is_directory(folder / "checkpoints", ec)) checked.push_back(folder / "checkpoints");
+  for (const fs::path& dir : checked) {
+    if (::access(dir.c_str(), W_OK | X_OK) == 0) continue;
+    const std::string why = std::strerror(errno);
+    if (dir == existing && existing != folder)
+      throw InputError(run.folder, "cannot create the run folder: " + existing.string() + " is not writable (" + why + ")");
+    throw InputError(dir.string(), "cannot write in the run folder: " + why);
+  }
+}
+
+}  // namespace
+
 bool openRunFolder(const RunFiles& run, bool resume, bool overwrite) {
   std::error_code ec;
   const bool resuming = resume && fs::exists(run.latest, ec);
   if (resume && !resuming) throw InputError(run.latest, "nothing to resume (no checkpoint in the run folder)");
   if (!resume && fs::exists(run.config, ec)) {
     if (!overwrite)
-      throw InputError(run.folder, "run folder already holds a run (use --resume to continue it, "
-                                   "--overwrite to replace it, or another --out)");
+      throw OutputExists(run.folder, "run folder already holds a run (use --resume to continue it, "
+                                     "--overwrite to replace it, or another --out)");
+    requireWritable(run);
     fs::remove_all(fs::path(run.folder) / "checkpoints", ec);
     fs::remove(run.metrics, ec);
     fs::remove(run.validation, ec);
+  } else {
+    requireWritable(run);
+  }
+  // What a process killed mid-write left (its checkpoint's, log's or plot's
+  // temporary): the files themselves are whole, the temporaries only take space.
+  for (const fs::path& dir : {fs::path(run.folder), fs::path(run.folder) / "checkpoints"}) {
+    const std::vector<std::string> removed = removeStaleTemporaries(dir.string());
+    if (!removed.empty())
+      spdlog::info("removed {} temporary file{} left by an interrupted run in {}", removed.size(),
+                   removed.size() == 1 ? "" : "s", dir.string());
   }
   return resuming;
 }
@@ -125,6 +168,7 @@ void saveTrainingCheckpoint(const std::string& path, TrjModel& model, torch::opt
   m["first_epoch_vertex"] = s.firstEpochVertex;
   m["best_validation"] = num(s.bestValidation);
   m["validation_bad"] = s.validationBad;
+  m["early_stopped"] = s.earlyStopped;
   std::map<std::string, torch::Tensor> t{{"rng", rngState()}};
   for (size_t j = 0; j < s.lanes.size(); ++j)
     if (s.lanes[j].window > 0)
@@ -178,6 +222,7 @@ void resumeTrainingCheckpoint(const std::string& path, TrjModel& model, torch::o
   if (m.contains("best_validation") && !m.at("best_validation").is_null())
     s.bestValidation = m.at("best_validation").get<double>();
   s.validationBad = m.value("validation_bad", 0);
+  s.earlyStopped = m.value("early_stopped", false);  // absent in checkpoints before it existed
   setLr(optimizer, m.at("lr").get<double>(), resolved.at("optim").value("lr_scale", 1.0));
   setRngState(c.tensors.at("rng"));
   carried.assign(lanes, SequenceState{});
@@ -188,9 +233,17 @@ void resumeTrainingCheckpoint(const std::string& path, TrjModel& model, torch::o
   }
 }
 
-MetricsLog::MetricsLog(const std::string& path, bool resuming, int64_t step) {
+MetricsLog::MetricsLog(const std::string& path, bool resuming, int64_t step) : path_(path) {
   if (resuming) truncateMetrics(path, step);
-  out_.open(path, std::ios::app);
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0666);
+  if (fd_ < 0) throw RuntimeFailure(path + ": cannot open for appending: " + std::strerror(errno));
+}
+
+MetricsLog::~MetricsLog() { close(); }
+
+void MetricsLog::close() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
 }
 
 void MetricsLog::write(int64_t step, int epoch, double loss, const WindowLoss& parts, double lr, double seconds) {
@@ -206,6 +259,25 @@ void MetricsLog::write(int64_t step, int epoch, double loss, double vertex, doub
          {"beta", beta}, {"lr", lr}, {"time", seconds}});
 }
 
-void MetricsLog::write(const nlohmann::json& record) { out_ << record.dump() << "\n" << std::flush; }
+void MetricsLog::write(const nlohmann::json& record) {
+  TRJ_ASSERT(fd_ >= 0, "metrics log written after close");
+  const std::string line = record.dump() + "\n";
+  struct stat before{};
+  const bool sized = ::fstat(fd_, &before) == 0;
+  size_t done = 0;
+  while (done < line.size()) {
+    const ssize_t w = ::write(fd_, line.data() + done, line.size() - done);
+    if (w >= 0) {
+      done += size_t(w);
+      continue;
+    }
+    if (errno == EINTR) continue;
+    const int err = errno;
+    // Take back the part of the line that was written: the log keeps whole lines.
+    if (done > 0 && (!sized || ::ftruncate(fd_, before.st_size) != 0))
+      spdlog::warn("{}: its last line is incomplete (--resume drops it)", path_);
+    throw RuntimeFailure(path_ + ": cannot append: " + std::strerror(err));
+  }
+}
 
 }  // namespace trj

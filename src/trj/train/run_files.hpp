@@ -42,11 +42,15 @@ struct TrainingState {
   double firstEpochVertex = 0;                                 ///< mean L_vertex of the first epoch
   double bestValidation = std::numeric_limits<double>::infinity();  ///< lowest validation loss so far
   int validationBad = 0;                                       ///< validations since that one
+  bool earlyStopped = false;  ///< training ended early (early_stop_vertex_loss, validation patience): resuming trains no more
 };
 
 /// Checks the folder for a new run (refused if it holds one, unless `overwrite`,
-/// which clears its checkpoints and log) or a resume (latest.pt must exist).
-/// Returns whether the run resumes. Throws InputError naming the folder.
+/// which clears its checkpoints and log) or a resume (latest.pt must exist), and
+/// that this process can write there (InputError naming the folder when it is
+/// read-only or not permitted). Removes the temporaries a killed process left
+/// (removeStaleTemporaries). Returns whether the run resumes. Throws InputError
+/// naming the folder (OutputExists for a run not to be replaced).
 bool openRunFolder(const RunFiles& run, bool resume, bool overwrite);
 
 /// The metadata every checkpoint of the run starts from: format, the resolved
@@ -70,23 +74,31 @@ void resumeTrainingCheckpoint(const std::string& path, TrjModel& model, torch::o
                               const nlohmann::json& resolvedConfig, TrainingState& state,
                               std::vector<SequenceState>& carried);
 
-/// metrics.jsonl: one JSON line per logged step, appended and flushed.
+/// metrics.jsonl: one JSON line per logged step, appended with one write(2) each, so
+/// that a process killed at any moment leaves whole lines.
 class MetricsLog {
  public:
   /// Opens `path` for appending; when resuming at `step`, first drops the lines
   /// past it (left by a run that stopped after logging but before its next
-  /// checkpoint) and a torn last line, so each step is logged once.
+  /// checkpoint) and a torn last line, so each step is logged once. Throws
+  /// RuntimeFailure naming `path` when it cannot be opened or rewritten.
   MetricsLog(const std::string& path, bool resuming, int64_t step);
+  ~MetricsLog();
+  MetricsLog(const MetricsLog&) = delete;
+  MetricsLog& operator=(const MetricsLog&) = delete;
   void write(int64_t step, int epoch, double loss, const WindowLoss& parts, double lr, double seconds);
   /// loss parts as numbers: vertex, jacobian, beta.
   void write(int64_t step, int epoch, double loss, double vertex, double jacobian, double beta, double lr,
              double seconds);
-  /// Any record with a "step" (the validation log's).
+  /// Any record with a "step" (the validation log's). A write that fails (a full
+  /// disk) is undone, so no part of its line stays, and throws RuntimeFailure naming
+  /// the file and the reason.
   void write(const nlohmann::json& record);
-  void close() { out_.close(); }
+  void close();
 
  private:
-  std::ofstream out_;
+  std::string path_;
+  int fd_ = -1;
 };
 
 }  // namespace trj

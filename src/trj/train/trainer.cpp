@@ -36,6 +36,7 @@ extern "C" void onSigint(int) { g_interrupt = true; }
 nlohmann::json trainResultToJson(const TrainResult& r) {
   return {{"steps", r.steps}, {"epochs", r.epochs}, {"seconds", r.seconds},
           {"first_epoch_vertex_loss", r.firstEpochVertexLoss}, {"last_epoch_vertex_loss", r.lastEpochVertexLoss},
+          {"partial_epoch_windows", r.partialEpochWindows}, {"partial_epoch_vertex_loss", r.partialEpochVertexLoss},
           {"early_stopped", r.earlyStopped}, {"interrupted", r.interrupted}, {"run_dir", r.runDir}};
 }
 
@@ -47,6 +48,8 @@ TrainResult trainResultFromJson(const nlohmann::json& j, const std::string& orig
     r.seconds = j.at("seconds").get<double>();
     r.firstEpochVertexLoss = j.at("first_epoch_vertex_loss").get<double>();
     r.lastEpochVertexLoss = j.at("last_epoch_vertex_loss").get<double>();
+    r.partialEpochWindows = j.value("partial_epoch_windows", int64_t(0));  // absent in results before they existed
+    r.partialEpochVertexLoss = j.value("partial_epoch_vertex_loss", 0.0);
     r.earlyStopped = j.at("early_stopped").get<bool>();
     r.interrupted = j.at("interrupted").get<bool>();
     r.runDir = j.at("run_dir").get<std::string>();
@@ -54,6 +57,26 @@ TrainResult trainResultFromJson(const nlohmann::json& j, const std::string& orig
     throw InputError(origin, std::string("not a training result: ") + e.what());
   }
   return r;
+}
+
+std::string describeVertexLoss(const TrainResult& r) {
+  char buf[160];
+  std::string out;
+  if (r.epochs >= 2) {
+    std::snprintf(buf, sizeof buf, "mean vertex loss first epoch %.4g, last epoch %.4g", r.firstEpochVertexLoss,
+                  r.lastEpochVertexLoss);
+    out = buf;
+  } else if (r.epochs == 1) {
+    std::snprintf(buf, sizeof buf, "mean vertex loss of its one epoch %.4g", r.firstEpochVertexLoss);
+    out = buf;
+  }
+  if (r.partialEpochWindows > 0) {
+    std::snprintf(buf, sizeof buf, "%s%.4g over the %lld window%s of epoch %d (unfinished)",
+                  out.empty() ? "mean vertex loss " : "; ", r.partialEpochVertexLoss,
+                  static_cast<long long>(r.partialEpochWindows), r.partialEpochWindows == 1 ? "" : "s", r.epochs + 1);
+    out += buf;
+  }
+  return out.empty() ? "no step trained" : out;
 }
 
 namespace {
@@ -110,20 +133,24 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
   }
   bool resuming = opts.resume;
   std::string folderError;  // rank 0's, told to the others so that they stop too
+  ExitCode folderCode = ExitCode::ok;
   if (leader) {
     try {
       resuming = openRunFolder(run, opts.resume, opts.overwrite);
-    } catch (const InputError& e) {
+    } catch (const Error& e) {  // bad input, or a run there that may not be replaced
       if (!dp) throw;
       folderError = e.what();
+      folderCode = e.code();
     }
   } else if (opts.resume && !fs::exists(run.latest, ec)) {
     throw InputError(run.latest, "nothing to resume on rank " + std::to_string(rank) +
                                      " (every rank reads the run folder: a shared file system, or a copy)");
   }
-  if (dp && dp->sum(folderError.empty() ? 0.0 : 1.0) > 0) {
-    if (leader) throw InputError(opts.runDir, folderError);
-    throw InputError("rank 0", "stopped: it could not use the run folder " + opts.runDir + " (its own error says why)");
+  // Only rank 0 opens the folder: the sum is its exit code, which every rank exits with.
+  if (const double code = dp ? dp->sum(double(int(folderCode))) : 0.0; code > 0) {
+    if (leader) throw Error(folderCode, folderError);
+    throw Error(ExitCode(int(code)), "rank 0: stopped: it could not use the run folder " + opts.runDir +
+                                         " (its own error says why)");
   }
   if (!cfg.init_from.empty() && !resuming && !fs::is_regular_file(cfg.init_from, ec))
     throw InputError(cfg.init_from, "no such checkpoint (key 'init_from')");
@@ -227,7 +254,8 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
   auto start = std::chrono::steady_clock::now();
   auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   const std::string stopped = "; training stopped, the last good checkpoint is " + run.latest;
-  bool stop = cfg.max_steps > 0 && st.step >= cfg.max_steps;
+  bool stop = (cfg.max_steps > 0 && st.step >= cfg.max_steps) || st.earlyStopped;  // a finished run resumed
+  result.earlyStopped = st.earlyStopped;
   AllReduceStats network;  // over the run, for the log
   int64_t networkSteps = 0;
 
@@ -334,7 +362,7 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
           checkpoint(run.best);
         } else if (++st.validationBad >= cfg.validation.patience && cfg.validation.patience > 0) {
           if (leader) spdlog::info("validation: no new best in {} validations, stopping at step {}", st.validationBad, st.step);
-          stop = result.earlyStopped = true;
+          stop = result.earlyStopped = st.earlyStopped = true;
         }
       }
       if (cfg.max_steps > 0 && st.step >= cfg.max_steps) stop = true;
@@ -360,12 +388,13 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
       result.epochs = st.epoch;
       const bool improved = meanVertex < st.bestLoss && cfg.optim.schedule != "cosine" && !validating;
       if (improved) st.bestLoss = meanVertex;
-      checkpoint(run.latest);
+      // Decided before the checkpoints, which record it: resuming trains no more.
+      if (cfg.early_stop_vertex_loss > 0 && meanVertex < cfg.early_stop_vertex_loss)
+        stop = result.earlyStopped = st.earlyStopped = true;
+      // best.pt first: a process killed between the two resumes from the previous
+      // latest.pt and writes this best.pt again; the other order would lose it.
       if (improved) checkpoint(run.best);
-      if (cfg.early_stop_vertex_loss > 0 && meanVertex < cfg.early_stop_vertex_loss) {
-        result.earlyStopped = true;
-        stop = true;
-      }
+      checkpoint(run.latest);
     }
   }
   // With a schedule that anneals to the end, the last model is the one trained for.
@@ -381,8 +410,10 @@ TrainResult train(const TrainConfig& cfg, const TrainOptions& opts) {
   if (validationLog) validationLog->close();
   result.steps = st.step;
   result.epochs = st.epoch;
+  result.partialEpochWindows = st.epochWindows;
+  result.partialEpochVertexLoss = st.epochWindows > 0 ? st.epochVertex / double(st.epochWindows) : 0.0;
   if (!leader) return result;
-  if (!fs::exists(run.best, ec) && fs::exists(run.latest, ec)) fs::copy_file(run.latest, run.best, ec);
+  if (!fs::exists(run.best, ec) && fs::exists(run.latest, ec)) writeFileAtomic(run.best, readFile(run.latest));
   if (opts.plot) {
     try {
       plotMetricsLog(run.metrics, (fs::path(run.folder) / "loss.png").string());

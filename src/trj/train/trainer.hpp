@@ -27,8 +27,13 @@ namespace trj {
 struct TrainResult {
   int64_t steps = 0;
   int epochs = 0;                 ///< epochs completed
-  double lastEpochVertexLoss = 0; ///< mean L_vertex of the last complete epoch
-  double firstEpochVertexLoss = 0;
+  double lastEpochVertexLoss = 0; ///< mean L_vertex (m^2) of the last complete epoch; 0 when none completed
+  double firstEpochVertexLoss = 0;///< mean L_vertex (m^2) of the first complete epoch; 0 when none completed
+  /// The epoch in progress when training stopped (max_steps, early stop, SIGINT):
+  /// its windows so far and their mean L_vertex (m^2); 0 and 0 when it ended on an
+  /// epoch boundary.
+  int64_t partialEpochWindows = 0;
+  double partialEpochVertexLoss = 0;
   bool earlyStopped = false;
   bool interrupted = false;       ///< SIGINT: a checkpoint was written, resume with --resume
   double seconds = 0;
@@ -46,8 +51,14 @@ struct TrainOptions {
   DistEnv dist;
 };
 
+/// The mean vertex loss of what was trained, for a log line: "first epoch X, last
+/// epoch Y", "its one epoch X", "X over N windows (no epoch completed)", with the
+/// unfinished epoch's mean after the complete ones; "no step trained" when empty.
+std::string describeVertexLoss(const TrainResult& result);
+
 /// `result` as JSON (steps, epochs, seconds, the first and last epochs' mean vertex
-/// loss, early_stopped, interrupted, run_dir): what `trj train --result` writes.
+/// loss, the unfinished epoch's windows and mean, early_stopped, interrupted,
+/// run_dir): what `trj train --result` writes.
 nlohmann::json trainResultToJson(const TrainResult& result);
 /// The inverse; throws InputError naming `origin` for a missing or mistyped key.
 TrainResult trainResultFromJson(const nlohmann::json& j, const std::string& origin);
