@@ -7,11 +7,15 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# trj_<label>_tests builds one label's executables alone (scripts/sanitize.sh builds
+# trj_unit_tests, which needs no LibTorch code).
 function(trj_add_tests folder lib label)
   file(GLOB _files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  add_custom_target(trj_${label}_tests)
   foreach(f ${_files})
     get_filename_component(name ${f} NAME_WE)
     add_executable(${name} ${f})
+    add_dependencies(trj_${label}_tests ${name})
     target_link_libraries(${name} PRIVATE ${lib} GTest::gtest GTest::gtest_main)
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(${name} PRIVATE

@@ -98,6 +98,33 @@ TEST(Config, OverridesSetNestedValues) {
   EXPECT_THROW(applyOverride(j, "lr.x=3"), UsageError);
 }
 
+// Found by fuzzing (tests/data/fuzz/config/): a number beyond double's range and a
+// --set value that is not UTF-8 (configs are saved as JSON) are errors that name
+// them, not a nlohmann exception escaping.
+TEST(Config, NumbersBeyondDoubleAndTextThatIsNotUtf8AreRefused) {
+  try {
+    parseJsonText(R"({"lr": 1e999})", "big.json");
+    ADD_FAILURE() << "1e999 parsed";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("big.json: invalid JSON: number overflow parsing '1e999'"), std::string::npos)
+        << e.what();
+  }
+  nlohmann::json j = nlohmann::json::object();
+  try {
+    applyOverride(j, "lr=1e999");
+    ADD_FAILURE() << "--set lr=1e999 applied";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("--set 'lr': the number '1e999' is out of range"), std::string::npos) << e.what();
+  }
+  try {
+    applyOverride(j, "net.activation=ta\xbanh");
+    ADD_FAILURE() << "a value that is not UTF-8 applied";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("is not valid UTF-8 text"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(j.empty()) << j.dump();
+}
+
 TEST(Config, ArraysOfSectionsReadWriteAndNameTheElement) {
   List l = parseConfig<List>(parseJsonText(R"({"layers": [{"width": 8}, {"activation": "tanh"}]})", "c.json"), "c.json");
   ASSERT_EQ(l.layers.size(), 2u);

@@ -194,6 +194,10 @@ json parseJsonText(const std::string& text, const std::string& origin) {
     auto pos = what.find("syntax error");
     throw InputError(origin + ":" + std::to_string(line) + ":" + std::to_string(col),
                      "invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
+  } catch (const json::exception& e) {  // out_of_range: a number beyond double's range (1e999)
+    std::string what = e.what();
+    const auto pos = what.find("] ");
+    throw InputError(origin, "invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
   }
 }
 
@@ -209,6 +213,15 @@ void applyOverride(json& config, const std::string& assignment) {
     value = json::parse(text);
   } catch (const json::parse_error&) {
     value = text;  // bare words are strings
+  } catch (const json::exception&) {  // out_of_range: 1e999
+    throw UsageError("--set '" + path + "': the number '" + text + "' is out of range");
+  }
+  // Every config is saved as JSON beside its outputs, which must be UTF-8.
+  try {
+    (void)json(assignment).dump();
+  } catch (const json::type_error&) {
+    throw UsageError("--set: '" + json(assignment).dump(-1, ' ', false, json::error_handler_t::replace) +
+                     "' is not valid UTF-8 text");
   }
   json* node = &config;
   size_t start = 0;

@@ -266,10 +266,10 @@ Descr parseDescr(const std::string& d, const std::string& where) {
     throw InputError(where, "object arrays ('" + excerpt(d) +
                                 "') are not supported: they hold pickled Python objects");
   int64_t n = 0;
-  bool ok = !rest.empty() && rest.size() <= 9;
-  for (char c : rest) {
-    if (c < '0' || c > '9') ok = false;
-    else n = n * 10 + (c - '0');
+  bool ok = !rest.empty() && rest.size() <= 9;  // at most 9 digits: n cannot overflow
+  for (size_t i = 0; ok && i < rest.size(); ++i) {
+    if (rest[i] < '0' || rest[i] > '9') ok = false;
+    else n = n * 10 + (rest[i] - '0');
   }
   if (!ok) throw InputError(where, "dtype '" + excerpt(d) + "' is not supported" + supported);
   Descr out{DType::f8, 0};

@@ -5,6 +5,7 @@
 #include <tiny_obj_loader.h>
 
 #include <cmath>
+#include <string_view>
 #include <cstdio>
 #include <cstring>
 #include <sstream>
@@ -70,6 +71,26 @@ void prevalidate(const std::string& text, const std::string& path) {
   }
 }
 
+// Turns every line but vertices ('v', 'vt', 'vn') and faces ('f') into a comment, in
+// place (line numbers stay): trj reads nothing else, and tinyobjloader's parsers of
+// the rest are where malformed input reaches undefined behaviour (a 'vw' skin
+// weight's joint id of inf converted to int, found by fuzzing:
+// tests/data/fuzz/obj/skin-weight-inf.obj). Materials are not read either way.
+void keepOnlyGeometry(std::string& text) {
+  size_t pos = 0;
+  while (pos < text.size()) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    size_t s = pos;
+    while (s < end && (text[s] == ' ' || text[s] == '\t')) ++s;
+    size_t e = s;
+    while (e < end && text[e] != ' ' && text[e] != '\t' && text[e] != '\r') ++e;
+    const std::string_view keyword(text.data() + s, e - s);
+    if (s < end && keyword != "v" && keyword != "vt" && keyword != "vn" && keyword != "f") text[s] = '#';
+    pos = end + 1;
+  }
+}
+
 std::string firstLine(const std::string& s) {
   std::string l = s.substr(0, s.find('\n'));
   while (!l.empty() && (l.back() == '\r' || l.back() == ' ')) l.pop_back();
@@ -90,6 +111,7 @@ Mesh readObj(const std::string& path) {
   if (std::memchr(text.data(), '\0', probe) != nullptr)
     throw InputError(path, "binary data, not a text OBJ file");
   prevalidate(text, path);
+  keepOnlyGeometry(text);
 
   tinyobj::ObjReaderConfig config;
   config.triangulate = true;
@@ -107,7 +129,14 @@ Mesh readObj(const std::string& path) {
   Mesh m;
   m.V.resize(nv, 3);
   for (int i = 0; i < nv; ++i)
-    for (int d = 0; d < 3; ++d) m.V(i, d) = attrib.vertices[size_t(3 * i + d)];
+    for (int d = 0; d < 3; ++d) {
+      m.V(i, d) = attrib.vertices[size_t(3 * i + d)];
+      // prevalidate reads each number with strtod; tinyobjloader's own parser can
+      // still make NaN or inf of one that strtod reads as finite ("0.0E79898085").
+      if (!std::isfinite(m.V(i, d)))
+        throw InputError(path, "vertex " + std::to_string(i + 1) + " (its 'v' line) has a coordinate that reads as " +
+                                   std::to_string(m.V(i, d)) + " (an exponent out of range?)");
+    }
   size_t nf = 0;
   for (const auto& shape : reader.GetShapes()) nf += shape.mesh.num_face_vertices.size();
   if (nf == 0) throw InputError(path, "no faces ('f' lines)");
