@@ -20,6 +20,7 @@
 // TRJ_KILL_SEED=<n> draws other kill moments.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -538,11 +539,19 @@ TEST(TrainCrash, StaleTemporariesOfEndedProcessesAreRemoved) {
   const fs::path stale = dir / ("latest.pt.tmp-" + std::to_string(ended) + "-3");
   const fs::path live = dir / ("latest.pt.tmp-" + std::to_string(::getpid()) + "-0");
   const fs::path user = dir / "notes.tmp-draft";
-  for (const fs::path& p : {stale, live, user}) writeTextFile(p, "x");
-  const std::vector<std::string> removed = removeStaleTemporaries(dir.string());
-  ASSERT_EQ(removed.size(), 1u);
-  EXPECT_EQ(removed[0], stale.string());
-  EXPECT_FALSE(fs::exists(stale));
-  EXPECT_TRUE(fs::exists(live));
-  EXPECT_TRUE(fs::exists(user));
+  // A retarget's staging folder and an earlier result on its way out (replaceFolder).
+  const fs::path staged = dir / ("body.tmp-" + std::to_string(ended) + "-1");
+  const fs::path old = dir / ("body.tmp-" + std::to_string(ended) + "-2.old");
+  const fs::path liveStage = dir / ("walk.tmp-" + std::to_string(::getpid()) + "-4");
+  for (const fs::path& p : {stale, live, user, staged / "animation.pc2", old / "summary.json", liveStage / "x"}) {
+    fs::create_directories(p.parent_path());
+    writeTextFile(p, "x");
+  }
+  std::vector<std::string> removed = removeStaleTemporaries(dir.string());
+  std::sort(removed.begin(), removed.end());
+  std::vector<std::string> expected{staged.string(), old.string(), stale.string()};
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(removed, expected);
+  for (const fs::path& p : {stale, staged, old}) EXPECT_FALSE(fs::exists(p)) << p;
+  for (const fs::path& p : {live, user, liveStage}) EXPECT_TRUE(fs::exists(p)) << p;
 }

@@ -324,6 +324,28 @@ TEST(BvhParse, SmallFile) {
   EXPECT_EQ(s.parents, (std::vector<int>{-1, 0}));
 }
 
+// A joint without CHANNELS has no columns, starting where the running count is
+// (found by fuzzing: tests/data/fuzz/bvh/joint-without-channels.bvh had it at 0), and
+// a CHANNELS line after a child joint's is refused: the columns follow the joints.
+TEST(BvhParse, ChannelColumnsFollowTheJointsDepthFirst) {
+  const std::string head = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n";
+  const std::string motion = "MOTION\nFrames: 1\nFrame Time: 0.1\n";
+  Bvh b = parseBvh(head + " JOINT Spine\n {\n  OFFSET 0 1 0\n  JOINT Neck\n  {\n   OFFSET 0 1 0\n"
+                          "   CHANNELS 1 Zrotation\n   End Site\n   {\n    OFFSET 0 1 0\n   }\n  }\n }\n}\n" +
+                       motion + "1 2 3 4\n",
+                   "gap.bvh");
+  ASSERT_EQ(b.numJoints(), 3);
+  EXPECT_EQ(b.joints[1].channels.size(), 0u);
+  EXPECT_EQ(b.joints[1].firstChannel, 3);
+  EXPECT_EQ(b.joints[2].firstChannel, 3);
+  EXPECT_EQ(parseBvh(formatBvh(b), "again.bvh").joints[1].firstChannel, 3);
+  const std::string late = head + " JOINT Spine\n {\n  OFFSET 0 1 0\n  JOINT Neck\n  {\n   OFFSET 0 1 0\n"
+                                  "   End Site\n   {\n    OFFSET 0 1 0\n   }\n  }\n  CHANNELS 1 Zrotation\n }\n}\n" +
+                           motion + "1 2 3 4\n";
+  const std::string msg = parseError(late);
+  EXPECT_NE(msg.find("bad.bvh:17: CHANNELS of 'Spine' come after its child joint 'Neck'"), std::string::npos) << msg;
+}
+
 TEST(BvhParse, LineEndingsCaseAndByteOrderMark) {
   Bvh ref = parseBvh(kSmall, "a.bvh");
   std::string crlf, cr;

@@ -166,19 +166,23 @@ void writeFileAtomic(const std::string& path, const std::string& content) {
 }
 
 std::vector<std::string> removeStaleTemporaries(const std::string& folder) {
-  static const std::regex temporary(R"(.+\.tmp-([0-9]+)-[0-9]+)");
+  // "<name>.tmp-<pid>-<n>", and "<name>.tmp-<pid>-<n>.old" (replaceFolder's earlier
+  // result on its way out).
+  static const std::regex temporary(R"(.+\.tmp-([0-9]+)-[0-9]+(\.old)?)");
   std::vector<std::string> removed;
   std::error_code ec;
   for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
     std::smatch m;
     const std::string name = it->path().filename().string();
-    if (!std::regex_match(name, m, temporary) || !it->is_regular_file(ec)) continue;
+    const bool file = it->is_regular_file(ec), folder = !file && it->is_directory(ec);
+    if (!std::regex_match(name, m, temporary) || !(file || folder)) continue;
     const long pid = std::strtol(m[1].str().c_str(), nullptr, 10);
     // Only a process that has ended: a live one (or one of another user, EPERM) may
     // still be writing it.
     if (pid <= 0 || pid == long(::getpid()) || ::kill(pid_t(pid), 0) == 0 || errno != ESRCH) continue;
     std::error_code removeError;
-    if (fs::remove(it->path(), removeError)) removed.push_back(it->path().string());
+    if (folder ? fs::remove_all(it->path(), removeError) > 0 && !removeError : fs::remove(it->path(), removeError))
+      removed.push_back(it->path().string());
   }
   return removed;
 }

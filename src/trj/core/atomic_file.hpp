@@ -29,8 +29,9 @@ void writeFileAtomic(const std::string& path, const std::function<void(std::ostr
 /// Same, for content already in memory.
 void writeFileAtomic(const std::string& path, const std::string& content);
 
-/// Removes the temporaries "<name>.tmp-<pid>-<n>" in `folder` (not its subfolders)
-/// whose process has ended: what a writer killed mid-write (SIGKILL, a crash) left.
+/// Removes the temporaries "<name>.tmp-<pid>-<n>" in `folder` (not inside its
+/// subfolders), files or staging folders (and replaceFolder's "....old"), whose process
+/// has ended: what a writer killed mid-write (SIGKILL, a crash) left.
 /// Temporaries of running processes are kept. Returns the paths removed; a folder
 /// that cannot be read gives none.
 std::vector<std::string> removeStaleTemporaries(const std::string& folder);

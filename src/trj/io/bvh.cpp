@@ -222,6 +222,9 @@ class Parser {
     BvhJoint j;
     j.name = n;
     j.parent = parent;
+    // A joint without a CHANNELS line has no columns, starting here (found by
+    // fuzzing: it kept firstChannel 0; tests/data/fuzz/bvh/joint-without-channels.bvh).
+    j.firstChannel = numChannels_;
     clip_.joints.push_back(j);
     if (!braceDone) expectOpenBrace("'" + show(name) + "'");
     stack_.push_back(Block{int(clip_.joints.size()) - 1, false, kw.line});
@@ -283,6 +286,11 @@ class Parser {
       } else if (iequals(kw, "CHANNELS")) {
         if (top.endSite) fail(t.line, "an End Site has no CHANNELS");
         if (top.hasChannels) fail(t.line, blockName(top) + " has a second CHANNELS line");
+        // The frames' columns follow the joints depth-first, each joint's before its
+        // children's; a CHANNELS line after a child would put its columns after them.
+        if (size_t(top.joint) + 1 < clip_.joints.size())
+          fail(t.line, "CHANNELS of " + blockName(top) + " come after its child joint '" +
+                           clip_.joints[size_t(top.joint) + 1].name + "' (a joint's CHANNELS line comes before its children)");
         parseChannels(top);
       } else if (kw == "}") {
         if (!top.hasOffset)

@@ -130,6 +130,9 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress,
       if (fs::path(meshPaths[i]).stem() == fs::path(meshPaths[k]).stem())
         throw InputError(meshPaths[i], "has the same file name as " + meshPaths[k] +
                                            " (outputs go to <out>/<name>/); rename one or retarget them separately");
+  // What a retarget killed mid-mesh left: its staging folders.
+  for (const std::string& stale : removeStaleTemporaries(cfg.out))
+    spdlog::info("removed {}, left by an interrupted retarget", stale);
   // Nothing is replaced unless asked: every mesh's folder is checked before any work.
   for (const std::string& m : meshPaths)
     refuseToReplace((fs::path(cfg.out) / fs::path(m).stem()).string(), overwrite,
