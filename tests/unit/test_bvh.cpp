@@ -390,6 +390,7 @@ TEST(BvhParse, MalformedInputNamesTheLine) {
   expectErrorAt(withLine(6, "\tJOINT Hips"), 6, "used twice");
   expectErrorAt(withLine(8, nullptr), 13, "has no OFFSET");
   expectErrorAt(withLine(2, "ROOT"), 2, "without a name");
+  expectErrorAt(withLine(2, "ROOT Hips {{"), 2, "joint name 'Hips {' contains a brace");
   // Unbalanced braces: a missing '}' runs into MOTION, an extra one is caught before it.
   expectErrorAt(withLine(14, nullptr), 15, "'Hips' opened at line 2 is not closed");
   expectErrorAt(withLine(15, "}\n}"), 16, "without a matching '{'");

@@ -43,7 +43,8 @@ TEST(Obj, PolygonsAreTriangulatedAndExtrasIgnored) {
   // Lines trj does not read are not parsed at all, however malformed: a skin weight
   // of inf (undefined behaviour in tinyobjloader), lines and points, groups.
   p = test::writeTextFile(dir / "extras.obj",
-                          "g one\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvw 1 inf 0.5\nl 1 \x12\np 3\ng two\nf 1 2 3\n");
+                          "g one\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvw 1 inf 0.5\nl 1 \x12\np 3\ng two\nvt 1 1e-2147483649 0\n"
+                          "vn 0 0 1\nf 1/1/1 2/-1/1 3//1\n");
   m = readObj(p);
   EXPECT_EQ(m.numVertices(), 3);
   EXPECT_EQ(m.numFaces(), 1);
@@ -66,10 +67,15 @@ TEST(Obj, MalformedInputsNameTheFileAndProblem) {
   EXPECT_NE(e.find("range.obj:4: face uses vertex 9"), std::string::npos) << e;
   e = errorOf(test::writeTextFile(dir / "nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n"));
   EXPECT_NE(e.find("nan.obj:2: non-finite"), std::string::npos) << e;
-  // Finite for strtod, NaN for tinyobjloader's parser (0 times 10 to a huge power):
-  // found by fuzzing (tests/data/fuzz/obj/exponent-makes-nan.obj).
+  // Finite for strtod, NaN (0 times 10 to a huge power) or undefined behaviour (an
+  // exponent past 2^31) for tinyobjloader's parser: found by fuzzing
+  // (tests/data/fuzz/obj/exponent-*.obj).
   e = errorOf(test::writeTextFile(dir / "exponent.obj", "v 0 0 0\nv 0.0E79898085 0 0\nv 0 1 0\nf 1 2 3\n"));
-  EXPECT_NE(e.find("exponent.obj: vertex 2 (its 'v' line) has a coordinate that reads as"), std::string::npos) << e;
+  EXPECT_NE(e.find("exponent.obj:2: '0.0E79898085' has an exponent out of range"), std::string::npos) << e;
+  e = errorOf(test::writeTextFile(dir / "exponent2.obj", "v 0 0 0\nv 1e-2147483649 0 0\nv 0 1 0\nf 1 2 3\n"));
+  EXPECT_NE(e.find("exponent2.obj:2: '1e-2147483649' has an exponent out of range"), std::string::npos) << e;
+  // Up to 4 digits of exponent (leading zeros aside) are numbers as strtod reads them.
+  EXPECT_NO_THROW(readObj(test::writeTextFile(dir / "exponent3.obj", "v 0 0 0\nv 1e-0300 0 0\nv 0 1e00001 0\nf 1 2 3\n")));
   e = errorOf(test::writeTextFile(dir / "word.obj", "v 0 0 0\nv 1 0 0\nv 0 one 0\nf 1 2 3\n"));
   EXPECT_NE(e.find("word.obj:3: 'one' is not a number"), std::string::npos) << e;
   e = errorOf(test::writeTextFile(dir / "short.obj", "v 0 0\nf 1 1 1\n"));

@@ -214,6 +214,10 @@ class Parser {
       braceDone = true;
     }
     if (name.empty()) fail(kw.line, std::string(parent < 0 ? "ROOT" : "JOINT") + " without a name");
+    // A brace in a name makes the file ambiguous: written again, "ROOT a {" followed by
+    // "{" reads as another hierarchy (found by fuzzing: tests/data/fuzz/bvh/brace-in-name.bvh).
+    if (name.find_first_of("{}") != std::string_view::npos)
+      fail(kw.line, "joint name '" + show(name) + "' contains a brace");
     std::string n(name);
     auto it = nameLine_.find(n);
     if (it != nameLine_.end())

@@ -43,6 +43,16 @@ void prevalidate(const std::string& text, const std::string& path) {
         double x = std::strtod(tok.c_str(), &stop);
         if (stop == tok.c_str() || *stop != '\0') throw InputError(where, "'" + tok + "' is not a number");
         if (!std::isfinite(x)) throw InputError(where, "non-finite coordinate '" + tok + "'");
+        // tinyobjloader reads an exponent into an int, which overflows (undefined
+        // behaviour) from 2^31 on (found by fuzzing on a 'vt' line, which is no longer
+        // parsed: tests/data/fuzz/obj/exponent-overflow-vt.obj; 'v' lines use the same
+        // parser). No double needs more than 3 digits of exponent.
+        const size_t e = tok.find_first_of("eE");
+        if (e != std::string::npos) {
+          size_t d = e + 1 + (e + 1 < tok.size() && (tok[e + 1] == '+' || tok[e + 1] == '-'));
+          while (d < tok.size() && tok[d] == '0') ++d;
+          if (tok.size() - d > 4) throw InputError(where, "'" + tok + "' has an exponent out of range");
+        }
       }
       ++vertices;
     } else if (s[0] == 'f' && (s[1] == ' ' || s[1] == '\t')) {
@@ -71,11 +81,12 @@ void prevalidate(const std::string& text, const std::string& path) {
   }
 }
 
-// Turns every line but vertices ('v', 'vt', 'vn') and faces ('f') into a comment, in
-// place (line numbers stay): trj reads nothing else, and tinyobjloader's parsers of
-// the rest are where malformed input reaches undefined behaviour (a 'vw' skin
-// weight's joint id of inf converted to int, found by fuzzing:
-// tests/data/fuzz/obj/skin-weight-inf.obj). Materials are not read either way.
+// Turns every line but vertices ('v') and faces ('f') into a comment, in place (line
+// numbers stay): trj reads nothing else (a face's texture and normal indices are
+// ignored), and tinyobjloader's parsers of the rest are where malformed input reaches
+// undefined behaviour (found by fuzzing: a 'vw' skin weight's joint id of inf
+// converted to int, tests/data/fuzz/obj/skin-weight-inf.obj; a 'vt' exponent past
+// 2^31, exponent-overflow-vt.obj). Materials are not read either way.
 void keepOnlyGeometry(std::string& text) {
   size_t pos = 0;
   while (pos < text.size()) {
@@ -86,7 +97,7 @@ void keepOnlyGeometry(std::string& text) {
     size_t e = s;
     while (e < end && text[e] != ' ' && text[e] != '\t' && text[e] != '\r') ++e;
     const std::string_view keyword(text.data() + s, e - s);
-    if (s < end && keyword != "v" && keyword != "vt" && keyword != "vn" && keyword != "f") text[s] = '#';
+    if (s < end && keyword != "v" && keyword != "f") text[s] = '#';
     pos = end + 1;
   }
 }
