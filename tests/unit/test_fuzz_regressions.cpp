@@ -3,8 +3,9 @@
 // (fuzz/entry_points.hpp) in the normal build: each must now be refused with a
 // trj::Error or read in keeping with the reader's contract, never crash or throw
 // anything else. The checkpoint harness needs LibTorch; its inputs are replayed by
-// scripts/fuzz.sh (tests/data/fuzz/checkpoint is one of its corpora), not here, and
-// so are the experiment and study configs (their parsers live in trj_ml).
+// tests/ml/test_fuzz_checkpoints.cpp (and by scripts/fuzz.sh, as one of its corpora),
+// not here, and the experiment and study configs by scripts/fuzz.sh (their parsers
+// live in trj_ml).
 #include <gtest/gtest.h>
 
 #include <algorithm>

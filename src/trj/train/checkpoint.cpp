@@ -75,8 +75,16 @@ LoadedCheckpoint loadCheckpoint(const std::string& path,
       archive.read(key, t);
       c.tensors[key.substr(7)] = t;
     }
+  } catch (const Error&) {
+    throw;  // trj's own, e.g. from makeOptimizer
   } catch (const c10::Error& e) {
     throw InputError(path, std::string("checkpoint does not match its model: ") + e.what_without_backtrace());
+  } catch (const std::exception& e) {
+    // LibTorch's TorchScript reader throws others too, e.g. torch::jit::ObjectAttributeError
+    // for a parameter the archive's module lacks (found by fuzzing:
+    // tests/data/fuzz/checkpoint/missing-field.pt).
+    const std::string what = e.what();
+    throw InputError(path, "checkpoint does not match its model: " + what.substr(0, what.find('\n')));
   }
   return c;
 }
