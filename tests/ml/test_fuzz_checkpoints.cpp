@@ -35,3 +35,19 @@ TEST(FuzzCheckpoints, KeptInputsAreRefusedByNameOrLoad) {
   EXPECT_GE(replayed, 2);
   std::printf("checkpoint: %d kept inputs replayed\n", replayed);
 }
+
+// The input that ran the checkpoint harness out of memory: a consistent archive whose
+// data.pkl gives a 1.7 GB string length. LibTorch allocated the 1.7 GB before finding
+// the bytes missing; trj refuses the file before LibTorch reads it.
+TEST(FuzzCheckpoints, APickleLengthBeyondTheFileIsRefusedBeforeLibTorchReadsIt) {
+  const std::string path =
+      (fs::path(TRJ_SOURCE_DIR) / "tests" / "data" / "fuzz" / "checkpoint" / "huge-pickle-string.pt").string();
+  try {
+    loadCheckpoint(path);
+    ADD_FAILURE() << "loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": archive/data.pkl: not a valid pickle: BINUNICODE of 1701339906 bytes"),
+              std::string::npos)
+        << e.what();
+  }
+}

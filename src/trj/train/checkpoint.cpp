@@ -4,6 +4,7 @@
 
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
+#include "trj/io/torch_archive.hpp"
 
 namespace fs = std::filesystem;
 
@@ -44,9 +45,13 @@ LoadedCheckpoint loadCheckpoint(const std::string& path,
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(path, "no such checkpoint");
   LoadedCheckpoint c;
+  // Read and checked by trj first: LibTorch allocates whatever the length fields of
+  // the archive's pickles claim (torch_archive.hpp).
+  const std::string bytes = readFile(path);
+  checkTorchArchive(bytes, path);
   torch::serialize::InputArchive archive;
   try {
-    archive.load_from(path);
+    archive.load_from(bytes.data(), bytes.size());
     c10::IValue meta;
     archive.read("meta", meta);
     c.meta = nlohmann::json::parse(meta.toStringRef());
