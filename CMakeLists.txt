@@ -47,7 +47,7 @@ target_compile_options(trj_base PRIVATE ${TRJ_WARNINGS})
 target_compile_definitions(trj_base PUBLIC TRJ_VERSION="${PROJECT_VERSION}"
                                           TRJ_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(trj_base PUBLIC trj::eigen trj::json trj::spdlog
-                               PRIVATE trj::tinyobj trj::zip trj::stb trj::spectra Threads::Threads)
+                               PRIVATE trj::tinyobj trj::zip trj::stb trj::spectra trj::assimp Threads::Threads)
 set_target_properties(trj_base PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # ---- trj_ml: the networks, training, retargeting, evaluation ------------------

@@ -8,7 +8,7 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config
   libtorch-dev libopenblas0-openmp
   libeigen3-dev libcli11-dev nlohmann-json3-dev libtinyobjloader-dev libspdlog-dev
-  libspectra-dev libzip-dev libstb-dev
+  libspectra-dev libzip-dev libstb-dev libassimp-dev
   libgtest-dev libbenchmark-dev libtinygltf-dev libgloo-dev
   "$@"
 )

@@ -51,6 +51,11 @@ foreach(t test_gltf test_cli_retarget_slow)
   target_link_libraries(${t} PRIVATE TinyGLTF::TinyGLTF)
 endforeach()
 
+# The mesh import tests write their files with assimp's exporters.
+foreach(t test_mesh_import test_cli_mesh_formats)
+  target_link_libraries(${t} PRIVATE trj::assimp)
+endforeach()
+
 # The one-way layers of src/trj (core < config, geometry < io < body < nn, render,
 # data < train < retarget < eval), checked over the #include lines, and a check that
 # the checker itself fails on trees that break them.

@@ -10,7 +10,7 @@ namespace trj::cli {
 void addInfo(CLI::App& app, Runner& run) {
   struct Opts { std::string path; bool json = false; };
   auto opts = std::make_shared<Opts>();
-  auto* sub = app.add_subcommand("info", "describe a mesh (.obj), body model or AMASS motion (.npz), BVH clip, PC2 cache or dataset folder");
+  auto* sub = app.add_subcommand("info", "describe a mesh (.obj .fbx .gltf .glb .ply .stl .off .dae), body model or AMASS motion (.npz), BVH clip, PC2 cache or dataset folder");
   sub->footer(kExitCodes);
   sub->add_option("path", opts->path, "file or dataset folder to describe")->required();
   sub->add_flag("--json", opts->json, "print JSON instead of text");

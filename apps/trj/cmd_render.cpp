@@ -66,14 +66,14 @@ void addRender(CLI::App& app, Runner& run) {
       "render a mesh, an animated mesh (PC2 or OBJ sequence) or several side by side to PNG "
       "frames, a contact sheet, a GIF or an MP4");
   sub->footer(std::string("Panels: one per --pc2 (in order), then one per --obj-seq, then one per --sequence. With "
-                          "neither, the OBJ itself as a still.\nY is up, metres; the camera is "
+                          "neither, the mesh itself as a still.\nA Z-up (FBX) mesh is turned Y up, as retarget does; the camera is "
                           "fitted once to the whole motion.\n") +
               kExitCodes);
   auto a = std::make_shared<RenderArgs>();
-  sub->add_option("mesh", a->sources.mesh, "OBJ mesh: a still, or the faces for --pc2 / --obj-seq");
+  sub->add_option("mesh", a->sources.mesh, "mesh file (OBJ, FBX, glTF, PLY, STL, OFF, DAE): a still, or the faces for --pc2 / --obj-seq");
   sub->add_option("--pc2", a->sources.pc2, "PC2 point cache of the mesh's vertices (repeatable: one panel each)")
       ->allow_extra_args(false);
-  sub->add_option("--mesh", a->sources.pc2Meshes, "OBJ whose faces the matching --pc2 uses (repeatable, one per --pc2)")
+  sub->add_option("--mesh", a->sources.pc2Meshes, "mesh file whose faces the matching --pc2 uses (repeatable, one per --pc2)")
       ->allow_extra_args(false);
   sub->add_option("--obj-seq", a->sources.objSequences, "quoted glob of OBJ frames, e.g. 'out/frame_*.obj' (repeatable)")
       ->allow_extra_args(false);

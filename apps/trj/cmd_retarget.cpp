@@ -13,20 +13,23 @@ void addRetarget(CLI::App& app, Runner& run) {
     bool preview = false, objSequence = false, overwrite = false;
   };
   auto o = std::make_shared<Opts>();
-  auto* sub = app.add_subcommand("retarget", "animate target meshes (OBJ, any topology) with a motion");
+  auto* sub = app.add_subcommand("retarget", "animate target meshes (OBJ, FBX, glTF, PLY, STL, OFF, DAE; any topology) with a motion");
   sub->footer(std::string("Motions: an AMASS .npz, a .bvh (through --joint-map, default the CMU map) or a built-in\n"
                           "name (walk, run, jump, jumping_jacks, punch, hop, dance, coverage, identity, sweep_<joint>).\n"
                           "Checkpoint: the one trained on a built-in motion's category, else a general one; with\n"
                           "no --checkpoint, the shipped general model (models/general/trj.pt).\n"
                           "Outputs per mesh in <out>/<mesh name>/: animation.pc2, animation.glb, summary.json,\n"
-                          "obj/ (--obj-seq), preview/ (--preview). Y up, in the input mesh's units.\n") + kExitCodes);
+                          "obj/ (--obj-seq), preview/ (--preview). PC2 and OBJ frames in the input file's own\n"
+                          "coordinates and units; animation.glb Y up, in metres (key 'outputs.gltf_units').\n"
+                          "Mesh files: units and up axis as the file states (FBX, glTF, DAE) or metres and Y up;\n"
+                          "--set mesh.units=cm, mesh.up_axis=+z, mesh.name=Body (one mesh of a scene) override.\n") + kExitCodes);
   sub->add_option("--config", o->config, "JSON config (configs/retarget.json); flags override it");
   sub->add_option("--checkpoint", o->checkpoints,
                   "checkpoint from trj train (repeatable: the one trained on the motion's category is used, else a "
                   "general one; none: the shipped general model)")
       ->allow_extra_args(false);
   sub->add_option("--motion", o->motion, "motion: file or built-in name");
-  sub->add_option("--mesh", o->meshes, "target OBJ files or quoted globs (repeatable)");
+  sub->add_option("--mesh", o->meshes, "target mesh files (.obj .fbx .gltf .glb .ply .stl .off .dae) or quoted globs (repeatable)");
   sub->add_option("--out", o->out, "output folder");
   sub->add_option("--joint-map", o->jointMap, "BVH joint-name map (JSON)");
   sub->add_option("--frames", o->frames, "built-in motions: length; files: cut to this many frames");

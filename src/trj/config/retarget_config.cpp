@@ -2,9 +2,18 @@
 
 namespace trj {
 
+void RetargetMeshInput::visit(ConfigVisitor& v) {
+  v.field("name", name, "the mesh or node of a scene file to take (empty: every mesh, merged)");
+  v.field("units", units, "the file's length unit", {"auto", "m", "cm", "mm", "in", "ft"});
+  v.field("up_axis", up_axis, "the file's up axis", {"auto", "+y", "-y", "+z", "-z", "+x", "-x", "y", "z", "x"});
+  v.field("weld_tolerance", weld_tolerance, "weld distance relative to the bounding-box diagonal (0 exact, -1 off)",
+          Range{-1, 0.01});
+}
+
 void RetargetOutputs::visit(ConfigVisitor& v) {
   v.field("pc2", pc2, "write animation.pc2");
   v.field("gltf", gltf, "write animation.glb");
+  v.field("gltf_units", gltf_units, "animation.glb in metres or the input file's units", {"metres", "input"});
   v.field("obj_sequence", obj_sequence, "write one OBJ per frame");
   v.field("preview", preview, "render a contact sheet and a GIF");
   v.field("preview_frames", preview_frames, "frames on the contact sheet", Range{1, 64});
@@ -16,7 +25,8 @@ void RetargetConfig::visit(ConfigVisitor& v) {
   v.field("checkpoints", checkpoints, "more checkpoints; the one trained on the motion's category is used, else a general one");
   v.field("motion", motion, "AMASS .npz, .bvh or built-in motion name");
   v.field("joint_map", joint_map, "BVH joint map JSON");
-  v.field("meshes", meshes, "target OBJ meshes (files or globs)");
+  v.field("meshes", meshes, "target meshes: OBJ, FBX, glTF/GLB, PLY, STL, OFF, DAE (files or globs)");
+  v.section("mesh", mesh);
   v.field("out", out, "output folder");
   v.field("frames", frames, "motion length or cut", nonNegative());
   v.field("seed", seed, "built-in motion style", nonNegative());

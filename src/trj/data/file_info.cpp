@@ -6,9 +6,11 @@
 #include "trj/body/amass.hpp"
 #include "trj/body/body_model.hpp"
 #include "trj/geometry/mesh_info.hpp"
+#include "trj/geometry/weld.hpp"
 #include "trj/io/bvh.hpp"
 #include "trj/io/dataset.hpp"
 #include "trj/io/npy.hpp"
+#include "trj/io/mesh_import.hpp"
 #include "trj/io/obj.hpp"
 #include "trj/io/pc2.hpp"
 
@@ -73,9 +75,16 @@ nlohmann::json describeFile(const std::string& path) {
     return {{"kind", "npz archive"}, {"entries", entries}};
   }
   if (ext == ".npy") return {{"kind", "npy array"}, {"array", describe(readNpy(path))}};
-  Mesh mesh = readObj(path);
-  nlohmann::json j = toJson(inspectMesh(mesh));
+  const ImportedMesh m = readMesh(path);
+  nlohmann::json j = toJson(inspectMesh(m.mesh));
   j["kind"] = "mesh";
+  j["format"] = m.format;
+  j["units"] = m.units;
+  j["up_axis"] = m.upAxis + " (" + m.upAxisSource + ")";
+  j["parts"] = m.meshesUsed;
+  if (!m.notes.empty()) j["notes"] = m.notes;
+  // What trj retarget welds (retarget/target_mesh.hpp): UV seams and split normals.
+  j["coincident_vertices"] = weldVertices(m.mesh, 1e-6).merged;
   return j;
 }
 

@@ -116,7 +116,10 @@ Mesh readObj(const std::string& path) {
     const uintmax_t size = std::filesystem::file_size(path, ec);
     if (!ec) requireMemory(4.0 * double(size), path, "to read this OBJ");
   }
-  std::string text = readFile(path);
+  return parseObj(readFile(path), path);
+}
+
+Mesh parseObj(std::string text, const std::string& path) {
   if (text.empty()) throw InputError(path, "file is empty");
   size_t probe = std::min<size_t>(text.size(), 4096);
   if (std::memchr(text.data(), '\0', probe) != nullptr)

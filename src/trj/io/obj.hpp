@@ -16,6 +16,9 @@ namespace trj {
 /// triangulated. Does not repair: see repairMesh().
 Mesh readObj(const std::string& path);
 
+/// readObj() of an OBJ file's text held in memory; `where` names it in errors.
+Mesh parseObj(std::string text, const std::string& where);
+
 /// Writes `mesh` atomically (1-based indices, "%.9g" coordinates). `header` lines
 /// are written as comments at the top.
 void writeObj(const std::string& path, const Mesh& mesh, const std::string& header = "");

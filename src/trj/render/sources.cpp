@@ -10,6 +10,7 @@
 #include "trj/config/json_config.hpp"  // didYouMean
 #include "trj/core/error.hpp"
 #include "trj/io/dataset.hpp"
+#include "trj/io/mesh_import.hpp"
 #include "trj/io/obj.hpp"
 #include "trj/io/pc2.hpp"
 
@@ -128,27 +129,48 @@ std::vector<std::string> splitLabels(const std::string& s) {
 }
 }  // namespace
 
+namespace {
+/// A mesh file for rendering, and the rotation that turns it (and its animations) Y up.
+std::pair<Mesh, Eigen::Matrix3d> readRenderMesh(const std::string& path) {
+  ImportedMesh m = readMesh(path);
+  return {std::move(m.mesh), m.toYUp};
+}
+
+/// `p` turned Y up by `toYUp` (the renderer's camera looks at a Y-up scene).
+AnimatedMesh turned(AnimatedMesh p, const Eigen::Matrix3d& toYUp) {
+  if (!toYUp.isIdentity())
+    for (auto& f : p.frames) f = f * toYUp.transpose();
+  return p;
+}
+}  // namespace
+
 std::vector<AnimatedMesh> assemblePanels(const PanelSources& a) {
   std::vector<AnimatedMesh> panels;
   std::unique_ptr<Mesh> base;
-  if (!a.mesh.empty()) base = std::make_unique<Mesh>(readObj(a.mesh));
+  Eigen::Matrix3d baseUp = Eigen::Matrix3d::Identity();
+  if (!a.mesh.empty()) {
+    auto [mesh, up] = readRenderMesh(a.mesh);
+    base = std::make_unique<Mesh>(std::move(mesh));
+    baseUp = up;
+  }
   if (!a.pc2Meshes.empty() && a.pc2Meshes.size() != a.pc2.size())
     throw InputError("--mesh", "give one --mesh per --pc2 (" + std::to_string(a.pc2.size()) +
                                    "), or none to use the positional mesh's faces for all");
   for (size_t i = 0; i < a.pc2.size(); ++i) {
     if (!a.pc2Meshes.empty()) {
-      panels.push_back(pc2Panel(readObj(a.pc2Meshes[i]), a.pc2Meshes[i], a.pc2[i]));
+      const auto [mesh, up] = readRenderMesh(a.pc2Meshes[i]);
+      panels.push_back(turned(pc2Panel(mesh, a.pc2Meshes[i], a.pc2[i]), up));
     } else {
       if (!base) throw InputError("--pc2 " + a.pc2[i], "needs a mesh for its faces: give the OBJ or --mesh");
-      panels.push_back(pc2Panel(*base, a.mesh, a.pc2[i]));
+      panels.push_back(turned(pc2Panel(*base, a.mesh, a.pc2[i]), baseUp));
     }
   }
-  for (const auto& pattern : a.objSequences) panels.push_back(objSequencePanel(pattern, base.get()));
+  for (const auto& pattern : a.objSequences) panels.push_back(turned(objSequencePanel(pattern, base.get()), baseUp));
   if (!a.sequences.empty() && a.dataset.empty()) throw InputError("--sequence", "needs --dataset");
   for (const auto& name : a.sequences) panels.push_back(datasetPanel(a.dataset, name));
   if (panels.empty()) {
     if (!base) throw InputError("render", "nothing to render: give an OBJ, --pc2 or --obj-seq");
-    panels.push_back(stillPanel(*base));
+    panels.push_back(turned(stillPanel(*base), baseUp));
   }
   if (!a.labels.empty()) {
     auto labels = splitLabels(a.labels);

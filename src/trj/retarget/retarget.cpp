@@ -22,6 +22,7 @@
 #include "trj/core/progress.hpp"
 #include "trj/core/project_file.hpp"
 #include "trj/io/gltf.hpp"
+#include "trj/io/mesh_import.hpp"
 #include "trj/io/obj.hpp"
 #include "trj/io/pc2.hpp"
 #include "trj/nn/runtime.hpp"
@@ -172,8 +173,22 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress,
   // meshes at once: the model, motion and config are only read.
   auto retargetOne = [&](const std::string& path, bool meshProgress) -> nlohmann::json {
     auto tm = std::chrono::steady_clock::now();
-    TargetMesh target = prepareTargetMesh(path, bboxMin, bboxMax);
+    MeshImportOptions io;
+    io.name = cfg.mesh.name;
+    io.units = cfg.mesh.units;
+    io.upAxis = cfg.mesh.up_axis;
+    const ImportedMesh input = readMesh(path, io);
+    for (const auto& n : input.notes) spdlog::info("{}: {}", path, n);
+    if (!input.toYUp.isIdentity()) spdlog::info("{}: up axis {} ({}): turned Y up for the networks", path, input.upAxis, input.upAxisSource);
+    MeshPreparation how;
+    how.toYUp = input.toYUp;
+    how.weldTolerance = cfg.mesh.weld_tolerance;
+    TargetMesh target = prepareTargetMesh(input.mesh, path, bboxMin, bboxMax, how);
     for (const auto& w : target.warnings) spdlog::warn("{}: {}", path, w);
+    // animation.glb is Y up (glTF's convention) and, unless asked otherwise, in metres.
+    const double glbScale = cfg.outputs.gltf_units == "metres" ? input.metresPerUnit : 1.0;
+    const Eigen::Matrix3d toGlb = glbScale * input.toYUp;
+    auto yUp = [&](const Vertices& X) -> Vertices { return X * input.toYUp.transpose(); };
     {  // Refused before its operators are built. The process (and its 320 MB) is already
        // running; the meshes retargeted at once share what is left.
       const int64_t F = target.prepared.numFaces();
@@ -222,7 +237,9 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress,
     std::unique_ptr<Pc2StreamWriter> pc2;
     std::unique_ptr<GltfAnimationWriter> gltf;
     if (cfg.outputs.pc2) pc2 = std::make_unique<Pc2StreamWriter>((stage / "animation.pc2").string(), Vout, T);
-    if (cfg.outputs.gltf) gltf = std::make_unique<GltfAnimationWriter>((stage / "animation.glb").string(), target.original, T, mo.fps);
+    if (cfg.outputs.gltf)
+      gltf = std::make_unique<GltfAnimationWriter>((stage / "animation.glb").string(),
+                                                   Mesh{target.original.V * toGlb.transpose(), target.original.F}, T, mo.fps);
     const int previewEvery = (T + 149) / 150;  // previews keep at most 150 frames in memory
     AnimatedMesh previewMesh;
     previewMesh.F = target.original.F;
@@ -244,13 +261,13 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress,
               }
               Vertices out = target.restore(placed);
               if (pc2) pc2->addFrame(out);
-              if (gltf) gltf->addFrame(out);
+              if (gltf) gltf->addFrame(out * toGlb.transpose());
               if (cfg.outputs.obj_sequence) {
                 char name[32];
                 std::snprintf(name, sizeof name, "frame_%05d.obj", int(t));
                 writeObj((stage / "obj" / name).string(), {out, target.original.F});
               }
-              if (cfg.outputs.preview && t % previewEvery == 0) previewMesh.frames.push_back(out);
+              if (cfg.outputs.preview && t % previewEvery == 0) previewMesh.frames.push_back(yUp(out));
             },
             "retarget " + stem, meshProgress);
     double animateSeconds = seconds(ta);
@@ -280,7 +297,22 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress,
         {"motion", cfg.motion},
         {"frames", T},
         {"fps", mo.fps},
-        {"units", "as the input mesh; Y up"},
+        {"units", nlohmann::json{
+                      {"pc2_and_obj", "the input file's coordinates: " + input.units + ", up axis " + input.upAxis},
+                      {"gltf", cfg.outputs.gltf_units == "metres" ? std::string("metres, Y up")
+                                                                   : "the input's units (" + input.units + "), Y up"}}},
+        {"input", {{"format", input.format},
+                   {"units", input.units},
+                   {"metres_per_unit", input.metresPerUnit},
+                   {"units_assumed", input.unitsAssumed},
+                   {"up_axis", input.upAxis},
+                   {"up_axis_source", input.upAxisSource},
+                   {"up_axis_assumed", input.upAxisAssumed},
+                   {"turned_y_up", !input.toYUp.isIdentity()},
+                   {"meshes", input.meshesUsed},
+                   {"notes", input.notes},
+                   {"welded_vertices", target.welded},
+                   {"weld_distance", target.weldDistance}}},
         {"scale_to_training", target.scale},
         {"betas", b},
         {"betas_source", betaSource},

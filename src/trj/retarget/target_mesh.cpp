@@ -6,7 +6,8 @@
 #include "trj/core/error.hpp"
 #include "trj/geometry/mesh_info.hpp"
 #include "trj/geometry/topology.hpp"
-#include "trj/io/obj.hpp"
+#include "trj/geometry/weld.hpp"
+#include "trj/io/mesh_import.hpp"
 
 namespace trj {
 
@@ -26,17 +27,40 @@ int nearest(const Vertices& V, const std::vector<int>& candidates, const Eigen::
 }  // namespace
 
 TargetMesh prepareTargetMesh(const std::string& path, const Eigen::RowVector3d& lo, const Eigen::RowVector3d& hi) {
-  return prepareTargetMesh(readObj(path), path, lo, hi);
+  const ImportedMesh m = readMesh(path);
+  MeshPreparation how;
+  how.toYUp = m.toYUp;
+  return prepareTargetMesh(m.mesh, path, lo, hi, how);
 }
 
-TargetMesh prepareTargetMesh(const Mesh& mesh, const std::string& name, const Eigen::RowVector3d& trainLo,
-                             const Eigen::RowVector3d& trainHi) {
+TargetMesh prepareTargetMesh(const Mesh& input, const std::string& name, const Eigen::RowVector3d& trainLo,
+                             const Eigen::RowVector3d& trainHi, const MeshPreparation& how) {
   TargetMesh t;
   t.path = name;
-  t.original = mesh;
-  for (Eigen::Index i = 0; i < mesh.V.size(); ++i)
-    if (std::abs(mesh.V.data()[i]) > 1e30)
+  t.original = input;
+  t.toYUp = how.toYUp;
+  for (Eigen::Index i = 0; i < input.V.size(); ++i)
+    if (std::abs(input.V.data()[i]) > 1e30)
       throw InputError(name, "vertex " + std::to_string(i / 3 + 1) + " has a coordinate beyond 1e30");
+  // Y up, then welded: `mesh` is what repair and the operators see.
+  Mesh turned{input.V * how.toYUp.transpose(), input.F};
+  Weld weld;
+  if (how.weldTolerance >= 0) {
+    weld = weldVertices(turned, how.weldTolerance);
+  } else {
+    weld.mesh = turned;
+    weld.map.resize(size_t(turned.numVertices()));
+    for (int i = 0; i < turned.numVertices(); ++i) weld.map[size_t(i)] = i;
+  }
+  t.welded = weld.merged;
+  t.weldDistance = weld.tolerance;
+  if (weld.merged > 0) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "welded %d vertices onto others at the same place (within %.3g, key 'mesh.weld_tolerance')",
+                  weld.merged, weld.tolerance);
+    t.warnings.push_back(buf);
+  }
+  const Mesh& mesh = weld.mesh;
   MeshReport before = inspectMesh(mesh);
   RepairLog log;
   Mesh repaired = repairMesh(mesh, &log, name);
@@ -66,16 +90,18 @@ TargetMesh prepareTargetMesh(const Mesh& mesh, const std::string& name, const Ei
   t.prepared = repaired;
   t.prepared.V = (repaired.V * t.scale).rowwise() + t.offset;
 
-  t.preparedIndex = log.vertexMap.empty() ? std::vector<int>() : log.vertexMap;
-  if (t.preparedIndex.empty()) {
-    t.preparedIndex.resize(size_t(mesh.numVertices()));
-    for (int i = 0; i < mesh.numVertices(); ++i) t.preparedIndex[size_t(i)] = i;
+  // Per input vertex: through the weld, then the repair.
+  const int n = input.numVertices();
+  t.preparedIndex.resize(size_t(n));
+  for (int i = 0; i < n; ++i) {
+    const int w = weld.map[size_t(i)];
+    t.preparedIndex[size_t(i)] = log.vertexMap.empty() ? w : log.vertexMap[size_t(w)];
   }
   std::vector<int> all(size_t(t.prepared.numVertices()));
   for (size_t i = 0; i < all.size(); ++i) all[i] = int(i);
-  t.followIndex.assign(size_t(mesh.numVertices()), -1);
-  Vertices originalPrepared = (mesh.V * t.scale).rowwise() + t.offset;
-  for (int i = 0; i < mesh.numVertices(); ++i)
+  t.followIndex.assign(size_t(n), -1);
+  Vertices originalPrepared = (turned.V * t.scale).rowwise() + t.offset;
+  for (int i = 0; i < n; ++i)
     if (t.preparedIndex[size_t(i)] < 0) t.followIndex[size_t(i)] = nearest(t.prepared.V, all, originalPrepared.row(i));
 
   Components c = connectedComponents(t.prepared.F, t.prepared.numVertices());
@@ -133,10 +159,10 @@ Vertices TargetMesh::restore(const Vertices& P) const {
       q = P.row(p);
     } else {
       int f = followIndex[size_t(i)];
-      Eigen::RowVector3d rest = original.V.row(i) * scale + offset;
+      Eigen::RowVector3d rest = original.V.row(i) * toYUp.transpose() * scale + offset;
       q = rest + (P.row(f) - prepared.V.row(f));
     }
-    out.row(i) = (q - offset) / scale;
+    out.row(i) = ((q - offset) / scale) * toYUp;  // back to the file's axes
   }
   return out;
 }

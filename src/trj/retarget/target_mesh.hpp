@@ -1,5 +1,11 @@
 // A user's target mesh made ready for the networks, and the way back.
 //
+// - Turn Y up: a file whose up axis is not +Y (a Z-up FBX, key 'mesh.up_axis') is
+//   rotated for the networks, and outputs are rotated back to the file's frame.
+// - Weld: vertices at one position (UV seams, split normals, STL's per-corner
+//   vertices) are joined before the operators are built, so that a seam does not cut
+//   the surface into pieces (geometry/weld.hpp). Welded vertices share one solved
+//   position in every output frame.
 // - Repair: degenerate and duplicate faces are dropped (geometry/mesh_info.hpp);
 //   vertices no face uses are kept in the output and follow their nearest used
 //   vertex, so every output frame has exactly the input's vertex count (what
@@ -22,13 +28,26 @@
 
 namespace trj {
 
+/// How a mesh as read becomes the networks' input (the config's 'mesh' section).
+struct MeshPreparation {
+  /// File coordinates to Y up (column vectors), ImportedMesh::toYUp.
+  Eigen::Matrix3d toYUp = Eigen::Matrix3d::Identity();
+  /// Vertices closer than this times the bounding-box diagonal are welded; 0: exact
+  /// duplicates only; negative: no welding.
+  double weldTolerance = 1e-6;
+};
+
 struct TargetMesh {
   std::string path;
-  Mesh original;             ///< as read
+  Mesh original;             ///< as read, in the file's coordinates
+  Eigen::Matrix3d toYUp = Eigen::Matrix3d::Identity();  ///< file -> Y up (column vectors)
+  int welded = 0;            ///< input vertices joined to another by the weld
+  double weldDistance = 0;   ///< the weld's absolute tolerance, file units
   Mesh prepared;             ///< repaired and normalised: what the networks see
   double scale = 1;          ///< prepared = scale * original + offset (per vertex in use)
   Eigen::RowVector3d offset = Eigen::RowVector3d::Zero();
   std::vector<int> preparedIndex;   ///< per original vertex: its index in `prepared`, or -1
+                                    ///< (welded vertices share one)
   std::vector<int> followIndex;     ///< per original vertex not in `prepared`: the prepared vertex it follows
   std::vector<int> component;       ///< per prepared vertex: its component
   int mainComponent = 0;            ///< the largest component
@@ -36,19 +55,19 @@ struct TargetMesh {
   std::vector<std::string> warnings;
 
   /// Maps prepared-space frame positions (#prepared V x 3, already placed) back to
-  /// the original vertex order and units: #original V x 3.
+  /// the original vertex order, units and axes: #original V x 3.
   Vertices restore(const Vertices& prepared) const;
   /// Places a solved frame (each component centred) in prepared space: the main
   /// component at its rest centroid, others at their rest offset to their anchor.
   Vertices place(const Vertices& centredSolve) const;
 };
 
-/// Reads and prepares `path`. `trainBboxMin/Max` describe the training bodies
-/// (checkpoint meta train_stats).
+/// Reads (io/mesh_import.hpp, default options) and prepares `path`.
+/// `trainBboxMin/Max` describe the training bodies (checkpoint meta train_stats).
 TargetMesh prepareTargetMesh(const std::string& path, const Eigen::RowVector3d& trainBboxMin,
                              const Eigen::RowVector3d& trainBboxMax);
 /// Same, for a mesh already in memory (`name` is used in messages).
 TargetMesh prepareTargetMesh(const Mesh& mesh, const std::string& name, const Eigen::RowVector3d& trainBboxMin,
-                             const Eigen::RowVector3d& trainBboxMax);
+                             const Eigen::RowVector3d& trainBboxMax, const MeshPreparation& how = {});
 
 }  // namespace trj

@@ -1,0 +1,342 @@
+#include "trj/io/mesh_import.hpp"
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <utility>
+
+#include "trj/core/atomic_file.hpp"
+#include "trj/core/error.hpp"
+#include "trj/core/memory.hpp"
+#include "trj/io/obj.hpp"
+
+namespace fs = std::filesystem;
+
+namespace trj {
+
+namespace {
+
+struct Format {
+  const char* extension;
+  const char* name;
+};
+
+// The formats and the names summaries give them.
+const Format kFormats[] = {{".obj", "OBJ"},  {".fbx", "FBX"}, {".gltf", "glTF"},   {".glb", "glTF"},
+                           {".ply", "PLY"},  {".stl", "STL"}, {".off", "OFF"},     {".dae", "Collada"}};
+
+std::string lower(std::string s) {
+  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+const char* formatOf(const std::string& extension) {
+  for (const Format& f : kFormats)
+    if (extension == f.extension) return f.name;
+  return nullptr;
+}
+
+std::string unitName(double metresPerUnit) {
+  struct U {
+    double m;
+    const char* name;
+  };
+  for (const U& u : {U{1, "metres"}, U{0.01, "centimetres"}, U{0.001, "millimetres"}, U{0.0254, "inches"},
+                     U{0.3048, "feet"}, U{0.1, "decimetres"}, U{1000, "kilometres"}})
+    if (std::abs(metresPerUnit / u.m - 1) < 1e-6) return u.name;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "units of %g m", metresPerUnit);
+  return buf;
+}
+
+/// The rotation turning `axis` ("+z", ...) to +Y with the least turn (about X for
+/// the Z axes, about Z for the X axes), as a matrix on column vectors.
+Eigen::Matrix3d rotationToYUp(const std::string& axis) {
+  Eigen::Matrix3d R;
+  if (axis == "+y") R.setIdentity();
+  else if (axis == "-y") R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  else if (axis == "+z") R << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+  else if (axis == "-z") R << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  else if (axis == "+x") R << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  else R << 0, 1, 0, -1, 0, 0, 0, 0, 1;  // "-x"
+  return R;
+}
+
+const char* const kAxes[] = {"+y", "-y", "+z", "-z", "+x", "-x"};
+
+std::string normaliseAxis(std::string a) {
+  a = lower(a);
+  if (a == "x" || a == "y" || a == "z") a = "+" + a;
+  return a;
+}
+
+/// What the file says about its unit and up axis (FBX's GlobalSettings as assimp's
+/// scene metadata gives them). Collada's <unit> and <up_axis> assimp applies itself.
+void readFileFrame(const aiScene& scene, const std::string& format, ImportedMesh& out) {
+  out.metresPerUnit = 1;
+  out.unitsAssumed = true;
+  out.upAxis = "+y";
+  out.upAxisAssumed = true;
+  if (format == "glTF") {
+    out.unitsAssumed = out.upAxisAssumed = false;
+    out.units = "metres (glTF's unit)";
+    out.upAxisSource = "glTF's convention";
+    return;
+  }
+  if (format == "Collada") {
+    out.unitsAssumed = out.upAxisAssumed = false;
+    out.units = "metres (the file's <unit> converted by the importer)";
+    out.upAxisSource = "the file's <up_axis>, turned Y up by the importer";
+    return;
+  }
+  if (format == "FBX" && scene.mMetaData) {
+    float cmPerUnit = 0;
+    double cmPerUnitD = 0;
+    if (scene.mMetaData->Get("UnitScaleFactor", cmPerUnit)) cmPerUnitD = cmPerUnit;
+    else scene.mMetaData->Get("UnitScaleFactor", cmPerUnitD);
+    if (std::isfinite(cmPerUnitD) && cmPerUnitD > 0) {
+      out.metresPerUnit = cmPerUnitD / 100.0;
+      out.unitsAssumed = false;
+      char buf[48];
+      std::snprintf(buf, sizeof buf, " (FBX UnitScaleFactor %g)", cmPerUnitD);
+      out.units = unitName(out.metresPerUnit) + buf;
+    }
+    int32_t up = -1, sign = 1;
+    if (scene.mMetaData->Get("UpAxis", up) && up >= 0 && up <= 2) {
+      scene.mMetaData->Get("UpAxisSign", sign);
+      out.upAxis = std::string(sign < 0 ? "-" : "+") + char('x' + up);
+      out.upAxisAssumed = false;
+      out.upAxisSource = "FBX GlobalSettings UpAxis " + std::to_string(up) + ", UpAxisSign " + std::to_string(sign);
+    }
+  }
+  if (out.unitsAssumed) out.units = "metres (assumed: the file states no unit; key 'mesh.units' sets it)";
+  if (out.upAxisAssumed) out.upAxisSource = "assumed: the file states no up axis; key 'mesh.up_axis' sets it";
+}
+
+std::string plural(size_t n, const char* one, const char* many) {
+  return std::to_string(n) + " " + (n == 1 ? one : many);
+}
+
+/// Every triangle mesh the scene graph places, with its world transform applied,
+/// merged (or the ones named `name`).
+ImportedMesh flattenScene(const aiScene& scene, const std::string& where, const std::string& name) {
+  ImportedMesh out;
+  struct Item {
+    const aiNode* node;
+    aiMatrix4x4 world;
+    int depth;
+  };
+  std::vector<Item> stack;
+  if (scene.mRootNode) stack.push_back({scene.mRootNode, scene.mRootNode->mTransformation, 0});
+  std::vector<std::string> names;  // what the file offers, for the error message
+  size_t bones = 0, skipped = 0, parts = 0, visited = 0;
+  std::vector<Eigen::RowVector3d> V;
+  std::vector<Eigen::RowVector3i> F;
+  while (!stack.empty()) {
+    const Item it = stack.back();
+    stack.pop_back();
+    if (++visited > 1000000 || it.depth > 10000) throw InputError(where, "a scene graph too large or too deep to be a mesh file");
+    const aiNode& node = *it.node;
+    const std::string nodeName = node.mName.C_Str();
+    for (unsigned k = 0; k < node.mNumMeshes; ++k) {
+      if (node.mMeshes[k] >= scene.mNumMeshes) continue;  // ValidateDataStructure refuses these
+      const aiMesh& m = *scene.mMeshes[node.mMeshes[k]];
+      const std::string meshName = m.mName.C_Str();
+      const std::string label = !meshName.empty() ? meshName : !nodeName.empty() ? nodeName : "mesh " + std::to_string(node.mMeshes[k]);
+      if (std::find(names.begin(), names.end(), label) == names.end()) names.push_back(label);
+      if (!name.empty() && name != meshName && name != nodeName) continue;
+      if (!(m.mPrimitiveTypes & aiPrimitiveType_TRIANGLE) || m.mNumFaces == 0) {
+        ++skipped;
+        continue;
+      }
+      bones += m.mNumBones;
+      const size_t base = V.size();
+      for (unsigned v = 0; v < m.mNumVertices; ++v) {
+        const aiVector3D p = it.world * m.mVertices[v];
+        V.emplace_back(p.x, p.y, p.z);
+      }
+      size_t triangles = 0;
+      for (unsigned f = 0; f < m.mNumFaces; ++f) {
+        const aiFace& face = m.mFaces[f];
+        if (face.mNumIndices != 3) continue;  // points and lines of a mixed mesh
+        Eigen::RowVector3i t;
+        for (int j = 0; j < 3; ++j) {
+          if (face.mIndices[j] >= m.mNumVertices) throw InputError(where, label + ": a face uses a vertex the mesh does not have");
+          t[j] = int(base + face.mIndices[j]);
+        }
+        F.push_back(t);
+        ++triangles;
+      }
+      ++parts;
+      out.meshesUsed.push_back(label + ": " + plural(m.mNumVertices, "vertex", "vertices") + ", " +
+                               plural(triangles, "triangle", "triangles"));
+      if (V.size() > size_t(std::numeric_limits<int>::max() / 4))
+        throw InputError(where, "more vertices than trj can index");
+    }
+    for (unsigned c = node.mNumChildren; c-- > 0;)  // children in order: pushed reversed
+      if (node.mChildren[c]) stack.push_back({node.mChildren[c], it.world * node.mChildren[c]->mTransformation, it.depth + 1});
+  }
+  if (!name.empty() && parts == 0) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "'" : ", '") + n + "'";
+    throw InputError(where, "no mesh or node named '" + name + "' with triangles" +
+                                (list.empty() ? std::string(" (the file has no meshes)") : " (the file has " + list + ")"));
+  }
+  if (F.empty()) throw InputError(where, "no triangles (the file holds no surface mesh)");
+  if (parts > 1) out.notes.push_back("merged " + std::to_string(parts) + " meshes into one (key 'mesh.name' takes one of them)");
+  if (skipped > 0) out.notes.push_back("ignored " + plural(skipped, "mesh", "meshes") + " of points or lines only");
+  if (bones > 0)
+    out.notes.push_back("the file has a skeleton and skinning weights (" + plural(bones, "bone", "bones") +
+                        "): ignored, trj animates without a rig");
+  if (scene.mNumAnimations > 0)
+    out.notes.push_back("the file has " + plural(scene.mNumAnimations, "animation", "animations") + ": ignored");
+  out.mesh.V.resize(Eigen::Index(V.size()), 3);
+  for (size_t i = 0; i < V.size(); ++i) {
+    out.mesh.V.row(Eigen::Index(i)) = V[i];
+    if (!V[i].allFinite()) throw InputError(where, "vertex " + std::to_string(i + 1) + " has a non-finite coordinate");
+  }
+  out.mesh.F.resize(Eigen::Index(F.size()), 3);
+  for (size_t f = 0; f < F.size(); ++f) out.mesh.F.row(Eigen::Index(f)) = F[f];
+  return out;
+}
+
+ImportedMesh readWithAssimp(const std::string* path, std::string_view bytes, const std::string& extension,
+                            const std::string& where, const std::string& format, const std::string& name) {
+  Assimp::Importer importer;
+  // Points and lines are dropped; polygons are fanned into triangles; the data
+  // structure is validated (indices in range, counts consistent) before trj reads it.
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const unsigned flags = aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+  const aiScene* scene = nullptr;
+  try {
+    scene = path ? importer.ReadFile(*path, flags)
+                 : importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, extension.c_str() + 1);
+  } catch (const std::bad_alloc&) {
+    throw RuntimeFailure(where + ": out of memory while reading the mesh");
+  } catch (const std::exception& e) {
+    throw InputError(where, std::string("cannot read it as ") + format + ": " + e.what());
+  }
+  if (!scene) {
+    std::string msg = importer.GetErrorString();
+    msg = msg.substr(0, msg.find('\n'));
+    throw InputError(where, "cannot read it as " + format + (msg.empty() ? std::string() : ": " + msg));
+  }
+  if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)
+    throw InputError(where, "the " + format + " importer read an incomplete scene (no usable mesh)");
+  ImportedMesh out = flattenScene(*scene, where, name);
+  out.format = format;
+  readFileFrame(*scene, format, out);
+  return out;
+}
+
+ImportedMesh finish(ImportedMesh out, const MeshImportOptions& o, const std::string& where) {
+  if (o.units != "auto") {
+    const double m = metresPerUnitOf(o.units);
+    if (m <= 0) throw InputError(where, "key 'mesh.units': '" + o.units + "' is not one of auto, m, cm, mm, in, ft");
+    out.metresPerUnit = m;
+    out.unitsAssumed = false;
+    out.units = unitName(m) + " (key 'mesh.units')";
+  }
+  if (o.upAxis != "auto") {
+    const std::string a = normaliseAxis(o.upAxis);
+    if (std::find(std::begin(kAxes), std::end(kAxes), a) == std::end(kAxes))
+      throw InputError(where, "key 'mesh.up_axis': '" + o.upAxis + "' is not one of auto, +y, -y, +z, -z, +x, -x");
+    out.upAxis = a;
+    out.upAxisAssumed = false;
+    out.upAxisSource = "key 'mesh.up_axis'";
+  }
+  out.toYUp = rotationToYUp(out.upAxis);
+  return out;
+}
+
+void refuseMeshNameForObj(const MeshImportOptions& o, const std::string& where) {
+  if (!o.name.empty())
+    throw InputError(where, "key 'mesh.name': OBJ files are read as one mesh (their groups are not told apart)");
+}
+
+/// An OBJ read by trj's own reader: one mesh, in the file's vertex order.
+ImportedMesh objImport(Mesh mesh, const std::string& label) {
+  ImportedMesh out;
+  out.mesh = std::move(mesh);
+  out.format = "OBJ";
+  out.units = "metres (assumed: OBJ files state no unit; key 'mesh.units' sets it)";
+  out.upAxisSource = "assumed: OBJ files state no up axis; key 'mesh.up_axis' sets it";
+  out.meshesUsed.push_back(label + ": " + plural(size_t(out.mesh.numVertices()), "vertex", "vertices") + ", " +
+                           plural(size_t(out.mesh.numFaces()), "triangle", "triangles"));
+  return out;
+}
+
+std::string extensionOf(const std::string& path) { return lower(fs::path(path).extension().string()); }
+
+const char* requireFormat(const std::string& extension, const std::string& where) {
+  const char* format = formatOf(extension);
+  if (!format) {
+    std::string list;
+    for (const auto& e : meshFileExtensions()) list += (list.empty() ? "" : ", ") + e;
+    throw InputError(where, "not a mesh file trj reads (" + (extension.empty() ? std::string("no extension") : extension) +
+                                "; expected " + list + ")");
+  }
+  return format;
+}
+
+}  // namespace
+
+const std::vector<std::string>& meshFileExtensions() {
+  static const std::vector<std::string> list = [] {
+    std::vector<std::string> l;
+    for (const Format& f : kFormats) l.push_back(f.extension);
+    return l;
+  }();
+  return list;
+}
+
+double metresPerUnitOf(const std::string& units) {
+  static const std::map<std::string, double> known{{"m", 1.0}, {"cm", 0.01}, {"mm", 0.001}, {"in", 0.0254}, {"ft", 0.3048}};
+  const auto it = known.find(lower(units));
+  return it == known.end() ? 0.0 : it->second;
+}
+
+ImportedMesh readMesh(const std::string& path, const MeshImportOptions& options) {
+  const std::string extension = extensionOf(path);
+  const std::string format = requireFormat(extension, path);
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(path, "no such file");
+  if (fs::is_directory(path, ec)) throw InputError(path, "is a folder, expected a mesh file");
+  ImportedMesh out;
+  if (format == "OBJ") {
+    refuseMeshNameForObj(options, path);
+    out = objImport(readObj(path), fs::path(path).filename().string());
+  } else {
+    const uintmax_t size = fs::file_size(path, ec);
+    // assimp's scene and its post-processing copies: some tens of bytes per byte read
+    if (!ec) requireMemory(24.0 * double(size), path, "to read this " + format + " file");
+    out = readWithAssimp(&path, {}, extension, path, format, options.name);
+  }
+  return finish(std::move(out), options, path);
+}
+
+ImportedMesh readMeshFromMemory(std::string_view bytes, const std::string& extensionIn, const std::string& where,
+                                const MeshImportOptions& options) {
+  const std::string extension = lower(extensionIn);
+  const std::string format = requireFormat(extension, where);
+  requireMemory(24.0 * double(bytes.size()), where, "to read this " + format + " file");
+  ImportedMesh out;
+  if (format == "OBJ") {
+    refuseMeshNameForObj(options, where);
+    out = objImport(parseObj(std::string(bytes), where), where);
+  } else {
+    if (bytes.empty()) throw InputError(where, "file is empty");
+    out = readWithAssimp(nullptr, bytes, extension, where, format, options.name);
+  }
+  return finish(std::move(out), options, where);
+}
+
+}  // namespace trj
