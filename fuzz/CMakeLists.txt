@@ -65,13 +65,14 @@ trj_add_fuzzer(bvh)
 trj_add_fuzzer(joint_map)
 trj_add_fuzzer(pc2)
 trj_add_fuzzer(dataset)
+trj_add_fuzzer(mesh)
 trj_add_fuzzer(config $<TARGET_OBJECTS:trj_fuzz_eval_configs>)
 target_compile_definitions(fuzz_config PRIVATE TRJ_FUZZ_EVAL_CONFIGS)
 target_link_options(fuzz_config PRIVATE -fuse-ld=lld-14 -Wl,--gc-sections)
 
 # The seed corpora (build-fuzz/corpus/<reader>/seed-*), from the tests' generators.
 add_executable(trj_fuzz_make_corpus make_corpus.cpp $<TARGET_OBJECTS:trj_fuzz_eval_configs>)
-target_link_libraries(trj_fuzz_make_corpus PRIVATE trj_base)
+target_link_libraries(trj_fuzz_make_corpus PRIVATE trj_base trj::assimp)  # assimp writes the mesh seeds
 target_include_directories(trj_fuzz_make_corpus PRIVATE ${CMAKE_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(trj_fuzz_make_corpus PRIVATE TRJ_FUZZ_EVAL_CONFIGS)
 target_compile_options(trj_fuzz_make_corpus PRIVATE ${TRJ_FUZZ_COMPILE} ${TRJ_WARNINGS})

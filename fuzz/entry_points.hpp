@@ -55,6 +55,7 @@
 #include "trj/data/make_dataset.hpp"
 #include "trj/io/bvh.hpp"
 #include "trj/io/dataset.hpp"
+#include "trj/io/mesh_import.hpp"
 #include "trj/io/npy.hpp"
 #include "trj/io/obj.hpp"
 #include "trj/io/pc2.hpp"
@@ -156,6 +157,33 @@ inline bool obj(const std::string& input) {
   expect(m->numVertices() > 0 && m->numFaces() > 0, "readObj returned a mesh without vertices or faces");
   expect(m->V.allFinite(), "readObj returned a non-finite coordinate");
   expect(m->F.minCoeff() >= 0 && m->F.maxCoeff() < m->numVertices(), "readObj returned a face index out of range");
+  return true;
+}
+
+// ---- mesh files through assimp ---------------------------------------------------
+
+/// The formats the mesh harness picks from by the input's first byte.
+inline const std::vector<std::string>& meshHarnessExtensions() {
+  static const std::vector<std::string> e = {".ply", ".stl", ".off", ".glb", ".gltf", ".fbx", ".dae"};
+  return e;
+}
+
+/// readMeshFromMemory on the input after its first byte, which picks the format
+/// (meshHarnessExtensions()[byte % 7]). assimp is Debian's compiled library: not
+/// instrumented, so only its crashes, hangs and the sanitizers' interceptors show its
+/// faults. Contract: at least one face, finite coordinates, every index in range, a
+/// rotation to Y up.
+inline bool mesh(const std::string& input) {
+  if (input.empty()) return false;
+  const auto& exts = meshHarnessExtensions();
+  const std::string ext = exts[size_t(static_cast<unsigned char>(input[0])) % exts.size()];
+  const auto m = attempt([&] { return readMeshFromMemory(std::string_view(input).substr(1), ext, "input" + ext); });
+  if (!m) return false;
+  expect(m->mesh.numFaces() > 0 && m->mesh.numVertices() > 0, "readMesh returned a mesh without faces");
+  expect(m->mesh.V.allFinite(), "readMesh returned a non-finite coordinate");
+  expect(m->mesh.F.minCoeff() >= 0 && m->mesh.F.maxCoeff() < m->mesh.numVertices(), "readMesh returned a face index out of range");
+  expect((m->toYUp * m->toYUp.transpose() - Eigen::Matrix3d::Identity()).norm() < 1e-12, "toYUp is not a rotation");
+  expect(m->metresPerUnit > 0 && std::isfinite(m->metresPerUnit), "metresPerUnit is not a positive length");
   return true;
 }
 
@@ -575,6 +603,7 @@ inline const std::vector<EntryPoint>& entryPoints() {
       {"obj", obj},       {"npy", npy},         {"npz", npz},       {"zip", zip},
       {"body_model", bodyModel}, {"dmpl", dmpl}, {"amass", amass},  {"bvh", bvh},
       {"joint_map", jointMap},   {"pc2", pc2},   {"config", config}, {"dataset", dataset},
+      {"mesh", mesh},
   };
   return all;
 }

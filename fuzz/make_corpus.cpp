@@ -4,6 +4,9 @@
 // point of entry_points.hpp and prints how many seeds each reader got and how many
 // of them it accepts (a seed the reader refuses explores only its error paths).
 // Usage: trj_fuzz_make_corpus <out folder> [a BVH file to take the hierarchy of]
+#include <assimp/Exporter.hpp>
+#include <assimp/scene.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -233,6 +236,66 @@ void configSeeds() {
   add("config", "retarget-defaults", "retarget\n" + configToJson(RetargetConfig{}).dump());
 }
 
+// Mesh files of every format the mesh harness reads, the first byte picking it
+// (fuzz::meshHarnessExtensions()); the binary ones written by assimp's exporters.
+void meshSeeds() {
+  const Mesh ico = test::icosphere(0);
+  const auto& exts = fuzz::meshHarnessExtensions();
+  auto tagged = [&](const std::string& ext, const std::string& bytes) {
+    const size_t k = size_t(std::find(exts.begin(), exts.end(), ext) - exts.begin());
+    return std::string(1, char(k)) + bytes;
+  };
+  std::ostringstream ply, off, stl;
+  ply << "ply\nformat ascii 1.0\nelement vertex " << ico.numVertices()
+      << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << ico.numFaces()
+      << "\nproperty list uchar int vertex_indices\nend_header\n";
+  off << "OFF\n" << ico.numVertices() << " " << ico.numFaces() << " 0\n";
+  for (int v = 0; v < ico.numVertices(); ++v) {
+    ply << ico.V(v, 0) << " " << ico.V(v, 1) << " " << ico.V(v, 2) << "\n";
+    off << ico.V(v, 0) << " " << ico.V(v, 1) << " " << ico.V(v, 2) << "\n";
+  }
+  stl << "solid ico\n";
+  for (int f = 0; f < ico.numFaces(); ++f) {
+    ply << "3 " << ico.F(f, 0) << " " << ico.F(f, 1) << " " << ico.F(f, 2) << "\n";
+    off << "3 " << ico.F(f, 0) << " " << ico.F(f, 1) << " " << ico.F(f, 2) << "\n";
+    stl << "facet normal 0 0 1\nouter loop\n";
+    for (int j = 0; j < 3; ++j) stl << "vertex " << ico.V(ico.F(f, j), 0) << " " << ico.V(ico.F(f, j), 1) << " " << ico.V(ico.F(f, j), 2) << "\n";
+    stl << "endloop\nendfacet\n";
+  }
+  stl << "endsolid ico\n";
+  add("mesh", "ply", tagged(".ply", ply.str()));
+  add("mesh", "off", tagged(".off", off.str()));
+  add("mesh", "stl", tagged(".stl", stl.str()));
+  // glTF (binary and text with an embedded buffer), FBX (ASCII) and Collada: assimp's exporters.
+  auto scene = std::make_unique<aiScene>();
+  scene->mRootNode = new aiNode("root");
+  scene->mNumMaterials = 1;
+  scene->mMaterials = new aiMaterial*[1]{new aiMaterial};
+  scene->mNumMeshes = 1;
+  scene->mMeshes = new aiMesh*[1]{new aiMesh};
+  aiMesh& m = *scene->mMeshes[0];
+  m.mName = "ico";
+  m.mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+  m.mNumVertices = unsigned(ico.numVertices());
+  m.mVertices = new aiVector3D[m.mNumVertices];
+  for (int v = 0; v < ico.numVertices(); ++v) m.mVertices[v] = aiVector3D(float(ico.V(v, 0)), float(ico.V(v, 1)), float(ico.V(v, 2)));
+  m.mNumFaces = unsigned(ico.numFaces());
+  m.mFaces = new aiFace[m.mNumFaces];
+  for (int f = 0; f < ico.numFaces(); ++f) {
+    m.mFaces[f].mNumIndices = 3;
+    m.mFaces[f].mIndices = new unsigned[3]{unsigned(ico.F(f, 0)), unsigned(ico.F(f, 1)), unsigned(ico.F(f, 2))};
+  }
+  scene->mRootNode->mNumMeshes = 1;
+  scene->mRootNode->mMeshes = new unsigned[1]{0};
+  Assimp::Exporter exporter;
+  for (const auto& [id, ext] : std::vector<std::pair<std::string, std::string>>{
+           {"glb2", ".glb"}, {"fbxa", ".fbx"}, {"collada", ".dae"}, {"plyb", ".ply"}, {"stlb", ".stl"}}) {
+    const aiExportDataBlob* blob = exporter.ExportToBlob(scene.get(), id);
+    if (!blob) throw std::runtime_error("assimp cannot export " + id + ": " + exporter.GetErrorString());
+    add("mesh", id, tagged(ext, std::string(static_cast<const char*>(blob->data), blob->size)));
+  }
+}
+
 void datasetSeeds() {
   const std::string manifest = fuzz::writeTinyDataset((fuzz::scratch() / "dataset").string());
   add("dataset", "tiny", readFile(manifest));
@@ -257,6 +320,7 @@ int main(int argc, char** argv) {
     pc2Seeds();
     configSeeds();
     datasetSeeds();
+    meshSeeds();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "make_corpus: %s\n", e.what());
     return 3;

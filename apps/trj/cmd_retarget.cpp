@@ -7,7 +7,7 @@ namespace trj::cli {
 
 void addRetarget(CLI::App& app, Runner& run) {
   struct Opts {
-    std::string config, motion, out, jointMap;
+    std::string config, motion, out, jointMap, model;
     std::vector<std::string> checkpoints, meshes, set;
     int frames = -1, jobs = 0;
     bool preview = false, objSequence = false, overwrite = false;
@@ -17,7 +17,7 @@ void addRetarget(CLI::App& app, Runner& run) {
   sub->footer(std::string("Motions: an AMASS .npz, a .bvh (through --joint-map, default the CMU map) or a built-in\n"
                           "name (walk, run, jump, jumping_jacks, punch, hop, dance, coverage, identity, sweep_<joint>).\n"
                           "Checkpoint: the one trained on a built-in motion's category, else a general one; with\n"
-                          "no --checkpoint, the shipped general model (models/general/trj.pt).\n"
+                          "no --checkpoint, the same choice among the shipped models (trj models lists them).\n"
                           "Outputs per mesh in <out>/<mesh name>/: animation.pc2, animation.glb, summary.json,\n"
                           "obj/ (--obj-seq), preview/ (--preview). PC2 and OBJ frames in the input file's own\n"
                           "coordinates and units; animation.glb Y up, in metres (key 'outputs.gltf_units').\n"
@@ -26,8 +26,9 @@ void addRetarget(CLI::App& app, Runner& run) {
   sub->add_option("--config", o->config, "JSON config (configs/retarget.json); flags override it");
   sub->add_option("--checkpoint", o->checkpoints,
                   "checkpoint from trj train (repeatable: the one trained on the motion's category is used, else a "
-                  "general one; none: the shipped general model)")
+                  "general one; none: the shipped models, chosen the same way)")
       ->allow_extra_args(false);
+  sub->add_option("--model", o->model, "a shipped model by name (trj models lists them), instead of --checkpoint");
   sub->add_option("--motion", o->motion, "motion: file or built-in name");
   sub->add_option("--mesh", o->meshes, "target mesh files (.obj .fbx .gltf .glb .ply .stl .off .dae) or quoted globs (repeatable)");
   sub->add_option("--out", o->out, "output folder");
@@ -47,6 +48,7 @@ void addRetarget(CLI::App& app, Runner& run) {
         j["checkpoint"] = o->checkpoints.front();
         j["checkpoints"] = std::vector<std::string>(o->checkpoints.begin() + 1, o->checkpoints.end());
       }
+      if (!o->model.empty()) j["model"] = o->model;
       if (!o->motion.empty()) j["motion"] = o->motion;
       if (!o->meshes.empty()) j["meshes"] = o->meshes;
       if (!o->out.empty()) j["out"] = o->out;

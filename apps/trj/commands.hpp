@@ -21,6 +21,7 @@ void addExperiment(CLI::App& app, Runner& run);
 void addStudy(CLI::App& app, Runner& run);
 void addMakeMesh(CLI::App& app, Runner& run);
 void addExportModel(CLI::App& app, Runner& run);
+void addModels(CLI::App& app, Runner& run);
 
 /// Text for the exit codes, appended to every --help.
 extern const char* const kExitCodes;

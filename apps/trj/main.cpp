@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   cli::addStudy(app, run);
   cli::addMakeMesh(app, run);
   cli::addExportModel(app, run);
+  cli::addModels(app, run);
   cli::addRender(app, run);
 
   try {

@@ -15,6 +15,7 @@
 #include "support/meshes.hpp"
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
+#include "trj/data/file_info.hpp"
 #include "trj/geometry/weld.hpp"
 #include "trj/io/mesh_import.hpp"
 #include "trj/io/obj.hpp"
@@ -253,6 +254,17 @@ TEST(Weld, JoinsCoincidentVerticesToTheFirstAndKeepsTheRestInOrder) {
   const Weld c = weldVertices(chain, 0.5);
   EXPECT_EQ(c.map, (std::vector<int>{0, 1, 0, 2}));
   EXPECT_THROW(weldVertices(m, -1), std::invalid_argument);
+}
+
+TEST(MeshImport, InfoDescribesEveryFormatWithWhatItAssumed) {
+  const fs::path dir = tempDir("mesh_import_info");
+  exportScene(*sceneOf({{"ball", icosphere(1)}}), "stl", dir / "ball.stl");
+  const nlohmann::json j = describeFile((dir / "ball.stl").string());
+  EXPECT_EQ(j.at("kind"), "mesh");
+  EXPECT_EQ(j.at("format"), "STL");
+  EXPECT_EQ(j.at("coincident_vertices"), 3 * 80 - 42);  // one vertex per corner in STL
+  EXPECT_NE(j.at("units").get<std::string>().find("assumed"), std::string::npos);
+  EXPECT_NE(j.at("up_axis").get<std::string>().find("+y (assumed"), std::string::npos);
 }
 
 TEST(MeshImport, SharedMeshesReadWhenPresent) {

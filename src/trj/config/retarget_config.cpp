@@ -23,6 +23,7 @@ void RetargetOutputs::visit(ConfigVisitor& v) {
 void RetargetConfig::visit(ConfigVisitor& v) {
   v.field("checkpoint", checkpoint, "checkpoint written by trj train (empty: the shipped general model)");
   v.field("checkpoints", checkpoints, "more checkpoints; the one trained on the motion's category is used, else a general one");
+  v.field("model", model, "a shipped model by name (trj models lists them; empty: chosen by the motion)");
   v.field("motion", motion, "AMASS .npz, .bvh or built-in motion name");
   v.field("joint_map", joint_map, "BVH joint map JSON");
   v.field("meshes", meshes, "target meshes: OBJ, FBX, glTF/GLB, PLY, STL, OFF, DAE (files or globs)");

@@ -31,11 +31,14 @@ struct RetargetOutputs {
 };
 
 struct RetargetConfig {
-  std::string checkpoint;            ///< a trj train checkpoint; empty with no `checkpoints`:
-                                     ///< the shipped general model (models/general/trj.pt)
+  std::string checkpoint;            ///< a trj train checkpoint; empty with no `checkpoints`
+                                     ///< and no `model`: a shipped model (below)
   /// Further checkpoints to choose from (retarget.hpp, chooseCheckpoint): the one
   /// trained on the motion's built-in category, else one trained on every category.
   std::vector<std::string> checkpoints;
+  std::string model;                 ///< a shipped model by name (models/manifest.json); empty with no
+                                     ///< checkpoint: the shipped model trained on the motion's category,
+                                     ///< else the general one
   std::string motion = "walk";       ///< AMASS .npz, .bvh or a built-in motion name
   std::string joint_map;             ///< BVH joint map (empty: the shipped CMU map)
   std::vector<std::string> meshes;   ///< mesh files (OBJ, FBX, glTF/GLB, PLY, STL, OFF, DAE) or globs (required)

@@ -21,7 +21,10 @@ void saveCheckpoint(const std::string& path, TrjModel& model, torch::optim::Opti
     optimizer->save(opt);
     archive.write("optimizer", opt);
   }
-  archive.write("meta", c10::IValue(meta.dump()));
+  nlohmann::json stamped = meta;
+  if (!stamped.contains("format")) stamped["format"] = "trj-checkpoint";
+  if (!stamped.contains("version")) stamped["version"] = kCheckpointVersion;
+  archive.write("meta", c10::IValue(stamped.dump()));
   for (const auto& [k, t] : tensors)
     if (t.defined()) archive.write("tensor." + k, t);
   // Serialised in memory first: LibTorch's zip writer aborts the process (it throws
@@ -57,6 +60,21 @@ LoadedCheckpoint loadCheckpoint(const std::string& path,
     c.meta = nlohmann::json::parse(meta.toStringRef());
   } catch (const std::exception& e) {
     throw InputError(path, "not a trj checkpoint or corrupt");
+  }
+  if (!c.meta.is_object() || c.meta.value("format", nlohmann::json()) != "trj-checkpoint")
+    throw InputError(path, "not a trj checkpoint (its meta record has no format 'trj-checkpoint')");
+  {
+    const nlohmann::json v = c.meta.value("version", nlohmann::json());
+    if (!v.is_number_integer())
+      throw InputError(path, "checkpoint meta has no integer format 'version' (this trj reads version " +
+                                 std::to_string(kCheckpointVersion) + ")");
+    const int64_t version = v.get<int64_t>();
+    if (version > kCheckpointVersion)
+      throw InputError(path, "checkpoint format version " + std::to_string(version) + " is newer than this trj reads (" +
+                                 std::to_string(kCheckpointVersion) + "): update trj");
+    if (version < kCheckpointVersion)
+      throw InputError(path, "checkpoint format version " + std::to_string(version) + " is older than this trj reads (" +
+                                 std::to_string(kCheckpointVersion) + "): retrain it, or convert it with the trj that wrote it");
   }
   try {
     c.config = parseConfig<TrainConfig>(c.meta.at("config"), path + ": stored config");

@@ -14,6 +14,13 @@
 
 namespace trj {
 
+/// The checkpoint format this trj writes and reads: meta "format" is
+/// "trj-checkpoint" and meta "version" this number. A change to what a checkpoint
+/// holds or means (parameter names, the meta record's keys) raises it; loading a
+/// checkpoint of another version is refused with both versions named.
+constexpr int kCheckpointVersion = 1;
+
+/// `meta` gets "format" and "version" (kCheckpointVersion) unless it has them.
 /// Writes atomically (temporary file, fsync, rename): `path` holds the previous
 /// checkpoint or the new one, never part of one. RuntimeFailure naming `path` and the
 /// reason on I/O errors (a full disk, a read-only folder), the previous file kept.
@@ -31,7 +38,7 @@ struct LoadedCheckpoint {
 /// Reads a checkpoint and rebuilds its model. When `optimizer` is given, its
 /// state is restored too (the optimizer must be built over model's parameters:
 /// pass a factory). Throws InputError naming the file for a missing, corrupt or
-/// foreign file.
+/// foreign file, or one of another format version (kCheckpointVersion).
 LoadedCheckpoint loadCheckpoint(const std::string& path,
                                 const std::function<torch::optim::Optimizer*(TrjModel&)>& makeOptimizer = {});
 
