@@ -144,6 +144,9 @@ inline std::string writeScratch(const std::string& name, const std::string& byte
 /// Once per process, before the first input: quiet logging, the scratch folder.
 inline void initialize() {
   spdlog::set_level(spdlog::level::off);
+  // The mesh importer's child process (io/mesh_import.cpp) gives up before libFuzzer's
+  // 10-second timeout would call the input a hang.
+  ::setenv("TRJ_IMPORT_TIMEOUT", "5", 0);
   scratch();
 }
 

@@ -5,7 +5,9 @@
 // present.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -198,7 +200,24 @@ TEST(MeshImport, MalformedFilesAndBadOptionsAreRefusedByName) {
   const std::string garbage = write("g.fbx", "Kaydara FBX Binary  \x00\x1a\x00 garbage garbage");
   EXPECT_EQ(refusal([&] { readMesh(garbage); }).rfind(garbage + ": cannot read it as FBX", 0), 0u);
   const std::string empty = write("e.ply", "");
-  EXPECT_EQ(refusal([&] { readMesh(empty); }).rfind(empty + ": ", 0), 0u);
+  EXPECT_EQ(refusal([&] { readMesh(empty); }).rfind(empty + ":1: not a valid PLY header", 0), 0u);
+  // trj reads PLY itself: assimp's reader loops forever on some malformed headers (a
+  // property without a type: tests/data/fuzz/mesh/ply-property-without-type).
+  const std::string untyped = write("u.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty 0.85\nend_header\n0 0 0\n");
+  EXPECT_EQ(refusal([&] { readMesh(untyped); }), untyped + ":4: not a valid PLY header: 'property' needs a known type and a name");
+  const std::string many = write("m.ply", "ply\nformat ascii 1.0\nelement vertex 999999999\nproperty float x\nend_header\n");
+  EXPECT_NE(refusal([&] { readMesh(many); }).find("999999999 entries, more than the data's"), std::string::npos);
+  const std::string longList = write("l.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                              "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                              "end_header\n0 0 0\n1 0 0\n0 1 0\n200 0 1 2\n");
+  EXPECT_NE(refusal([&] { readMesh(longList); }).find("element 'face' entry 1: a list length of 200 items, more than the data holds"), std::string::npos)
+      << refusal([&] { readMesh(longList); });
+  const std::string badIndex = write("b.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                              "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                              "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n");
+  EXPECT_NE(refusal([&] { readMesh(badIndex); }).find("element 'face' entry 1 uses vertex 3"), std::string::npos);
+  const std::string noEnd = write("n2.ply", "ply\nformat ascii 1.0\n");
+  EXPECT_NE(refusal([&] { readMesh(noEnd); }).find("no end_header line"), std::string::npos);
   const std::string nan = write("n.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                                          "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
                                          "end_header\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n");
@@ -207,11 +226,13 @@ TEST(MeshImport, MalformedFilesAndBadOptionsAreRefusedByName) {
                                             "property float z\nend_header\n0 0 0\n1 0 0\n");
   EXPECT_EQ(refusal([&] { readMesh(points); }).rfind(points + ": ", 0), 0u);
   const std::string bigIndex = write("i.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n");
-  {  // assimp's OFF reader clamps an index out of range to the last vertex (and logs
-     // it): what comes back is still a mesh whose indices are all in range.
-    const ImportedMesh m = readMesh(bigIndex);
-    EXPECT_LT(m.mesh.F.maxCoeff(), m.mesh.numVertices());
-  }
+  EXPECT_EQ(refusal([&] { readMesh(bigIndex); }), bigIndex + ":6: face 1 uses vertex '7', but the file has 3 vertices (counted from 0)");
+  // trj reads OFF itself (assimp's reader crashes on some malformed files:
+  // tests/data/fuzz/mesh/off-assimp-segv); the counts may share the header's line.
+  const std::string oneLine = write("o.off", "OFF 3 1 0\n0 0 0 # a comment\n1 0 0\n0 1 0\n\n4 0 1 2 2 255 0 0\n");
+  EXPECT_EQ(readMesh(oneLine).mesh.numFaces(), 2);
+  const std::string huge = write("h.off", "OFF\n99999999 1 0\n0 0 0\n");
+  EXPECT_NE(refusal([&] { readMesh(huge); }).find("more than the file holds"), std::string::npos);
   EXPECT_NE(refusal([&] { readMesh((dir / "x.3mf").string()); }).find("not a mesh file trj reads (.3mf; expected .obj, .fbx"),
             std::string::npos);
   EXPECT_NE(refusal([&] { readMesh((dir / "missing.glb").string()); }).find("no such file"), std::string::npos);
@@ -224,10 +245,24 @@ TEST(MeshImport, MalformedFilesAndBadOptionsAreRefusedByName) {
   EXPECT_NE(refusal([&] { readMesh((dir / "m.obj").string(), o); }).find("key 'mesh.up_axis': 'w'"), std::string::npos);
   o = {};
   o.name = "Body";
-  EXPECT_NE(refusal([&] { readMesh((dir / "m.obj").string(), o); }).find("OBJ files are read as one mesh"), std::string::npos);
+  EXPECT_NE(refusal([&] { readMesh((dir / "m.obj").string(), o); }).find("OBJ, PLY and OFF files are read as one mesh"), std::string::npos);
   // From memory, as the fuzzing harness reads.
   EXPECT_NE(refusal([&] { readMeshFromMemory("solid x\nendsolid x\n", ".stl", "mem.stl"); }).rfind("mem.stl: ", 0),
             std::string::npos);
+}
+
+TEST(MeshImport, AssimpRunsApartSoThatItsHangsAreAnErrorNamingTheFile) {
+  // A Collada file on which assimp's reader does not finish (found by fuzzing; the
+  // kept input's first byte picks the harness's format).
+  const fs::path kept = fs::path(TRJ_SOURCE_DIR) / "tests" / "data" / "fuzz" / "mesh" / "dae-assimp-hangs";
+  const std::string bytes = readFile(kept.string()).substr(1);
+  ::setenv("TRJ_IMPORT_TIMEOUT", "2", 1);
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string why = refusal([&] { readMeshFromMemory(bytes, ".dae", "hang.dae"); });
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ::unsetenv("TRJ_IMPORT_TIMEOUT");
+  EXPECT_EQ(why, "hang.dae: the Collada importer (assimp) did not finish in 2 s (TRJ_IMPORT_TIMEOUT); the file is malformed or too large");
+  EXPECT_LT(seconds, 10);
 }
 
 TEST(Weld, JoinsCoincidentVerticesToTheFirstAndKeepsTheRestInOrder) {

@@ -4,19 +4,35 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <poll.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
 #include <limits>
 #include <map>
 #include <utility>
+
+#include <nlohmann/json.hpp>
 
 #include "trj/core/atomic_file.hpp"
 #include "trj/core/error.hpp"
 #include "trj/core/memory.hpp"
 #include "trj/io/obj.hpp"
+#include "trj/io/off.hpp"
+#include "trj/io/ply.hpp"
 
 namespace fs = std::filesystem;
 
@@ -146,42 +162,50 @@ ImportedMesh flattenScene(const aiScene& scene, const std::string& where, const 
     if (++visited > 1000000 || it.depth > 10000) throw InputError(where, "a scene graph too large or too deep to be a mesh file");
     const aiNode& node = *it.node;
     const std::string nodeName = node.mName.C_Str();
-    for (unsigned k = 0; k < node.mNumMeshes; ++k) {
-      if (node.mMeshes[k] >= scene.mNumMeshes) continue;  // ValidateDataStructure refuses these
+    for (unsigned k = 0; node.mMeshes && k < node.mNumMeshes; ++k) {
+      if (node.mMeshes[k] >= scene.mNumMeshes || !scene.mMeshes || !scene.mMeshes[node.mMeshes[k]])
+        throw InputError(where, "node '" + nodeName + "' refers to a mesh the file does not have");
       const aiMesh& m = *scene.mMeshes[node.mMeshes[k]];
       const std::string meshName = m.mName.C_Str();
       const std::string label = !meshName.empty() ? meshName : !nodeName.empty() ? nodeName : "mesh " + std::to_string(node.mMeshes[k]);
       if (std::find(names.begin(), names.end(), label) == names.end()) names.push_back(label);
       if (!name.empty() && name != meshName && name != nodeName) continue;
-      if (!(m.mPrimitiveTypes & aiPrimitiveType_TRIANGLE) || m.mNumFaces == 0) {
+      if ((m.mNumVertices > 0 && !m.mVertices) || (m.mNumFaces > 0 && !m.mFaces))
+        throw InputError(where, label + ": the importer gave a mesh without its vertex or face arrays");
+      // Polygons are fanned into triangles here (assimp's own triangulation asserts on
+      // some malformed faces and aborts the process: found by fuzzing); points and
+      // lines are left out.
+      const size_t base = V.size();
+      if (base + m.mNumVertices > size_t(std::numeric_limits<int>::max() / 4))
+        throw InputError(where, "more vertices than trj can index");
+      std::vector<Eigen::RowVector3i> triangles;
+      for (unsigned f = 0; f < m.mNumFaces; ++f) {
+        const aiFace& face = m.mFaces[f];
+        if (face.mNumIndices < 3) continue;
+        if (!face.mIndices) throw InputError(where, label + ": a face without its indices");
+        for (unsigned j = 0; j < face.mNumIndices; ++j)
+          if (face.mIndices[j] >= m.mNumVertices)
+            throw InputError(where, label + ": face " + std::to_string(f + 1) + " uses vertex " + std::to_string(face.mIndices[j] + 1) +
+                                        ", but the mesh has " + std::to_string(m.mNumVertices));
+        for (unsigned j = 1; j + 1 < face.mNumIndices; ++j)
+          triangles.emplace_back(int(base + face.mIndices[0]), int(base + face.mIndices[j]), int(base + face.mIndices[j + 1]));
+      }
+      if (triangles.empty()) {
         ++skipped;
         continue;
       }
       bones += m.mNumBones;
-      const size_t base = V.size();
       for (unsigned v = 0; v < m.mNumVertices; ++v) {
         const aiVector3D p = it.world * m.mVertices[v];
         V.emplace_back(p.x, p.y, p.z);
       }
-      size_t triangles = 0;
-      for (unsigned f = 0; f < m.mNumFaces; ++f) {
-        const aiFace& face = m.mFaces[f];
-        if (face.mNumIndices != 3) continue;  // points and lines of a mixed mesh
-        Eigen::RowVector3i t;
-        for (int j = 0; j < 3; ++j) {
-          if (face.mIndices[j] >= m.mNumVertices) throw InputError(where, label + ": a face uses a vertex the mesh does not have");
-          t[j] = int(base + face.mIndices[j]);
-        }
-        F.push_back(t);
-        ++triangles;
-      }
+      F.insert(F.end(), triangles.begin(), triangles.end());
+      const size_t nTriangles = triangles.size();
       ++parts;
       out.meshesUsed.push_back(label + ": " + plural(m.mNumVertices, "vertex", "vertices") + ", " +
-                               plural(triangles, "triangle", "triangles"));
-      if (V.size() > size_t(std::numeric_limits<int>::max() / 4))
-        throw InputError(where, "more vertices than trj can index");
+                               plural(nTriangles, "triangle", "triangles"));
     }
-    for (unsigned c = node.mNumChildren; c-- > 0;)  // children in order: pushed reversed
+    for (unsigned c = node.mChildren ? node.mNumChildren : 0; c-- > 0;)  // children in order: pushed reversed
       if (node.mChildren[c]) stack.push_back({node.mChildren[c], it.world * node.mChildren[c]->mTransformation, it.depth + 1});
   }
   if (!name.empty() && parts == 0) {
@@ -208,13 +232,13 @@ ImportedMesh flattenScene(const aiScene& scene, const std::string& where, const 
   return out;
 }
 
-ImportedMesh readWithAssimp(const std::string* path, std::string_view bytes, const std::string& extension,
-                            const std::string& where, const std::string& format, const std::string& name) {
+ImportedMesh readWithAssimpHere(const std::string* path, std::string_view bytes, const std::string& extension,
+                                const std::string& where, const std::string& format, const std::string& name) {
   Assimp::Importer importer;
-  // Points and lines are dropped; polygons are fanned into triangles; the data
-  // structure is validated (indices in range, counts consistent) before trj reads it.
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const unsigned flags = aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+  // No post-processing: Debian's assimp keeps its assertions, and its triangulation and
+  // validation steps abort the process on some malformed scenes. trj triangulates and
+  // checks every index itself (flattenScene).
+  const unsigned flags = 0;
   const aiScene* scene = nullptr;
   try {
     scene = path ? importer.ReadFile(*path, flags)
@@ -234,6 +258,135 @@ ImportedMesh readWithAssimp(const std::string* path, std::string_view bytes, con
   ImportedMesh out = flattenScene(*scene, where, name);
   out.format = format;
   readFileFrame(*scene, format, out);
+  return out;
+}
+
+
+// ---- assimp in a child process ---------------------------------------------------
+//
+// assimp's readers are Debian's compiled library, and on malformed files some of them
+// loop forever, abort on an assertion or read out of bounds (docs/fuzzing.md lists
+// what fuzzing found). trj cannot fix them, so it runs them where they cannot take
+// trj down: a forked child reads the file and flattens the scene, and sends the mesh
+// back through a pipe. A child that crashes, runs past its time (TRJ_IMPORT_TIMEOUT
+// seconds, default 120) or its memory is an InputError naming the file.
+
+void writeAll(int fd, const void* data, size_t n) {
+  const char* p = static_cast<const char*>(data);
+  while (n > 0) {
+    const ssize_t k = ::write(fd, p, n);
+    if (k < 0 && errno == EINTR) continue;
+    if (k <= 0) ::_exit(4);
+    p += k, n -= size_t(k);
+  }
+}
+
+/// The child's side: read, flatten, send. Never returns.
+[[noreturn]] void importInChild(int fd, const std::string* path, std::string_view bytes, const std::string& extension,
+                                const std::string& where, const std::string& format, const std::string& name) {
+  nlohmann::json head;
+  ImportedMesh m;
+  try {
+    m = readWithAssimpHere(path, bytes, extension, where, format, name);
+    head = {{"ok", true},           {"format", m.format},          {"metres", m.metresPerUnit},
+            {"units", m.units},     {"units_assumed", m.unitsAssumed}, {"up", m.upAxis},
+            {"up_source", m.upAxisSource}, {"up_assumed", m.upAxisAssumed}, {"meshes", m.meshesUsed},
+            {"notes", m.notes},     {"V", m.mesh.numVertices()},   {"F", m.mesh.numFaces()}};
+  } catch (const Error& e) {
+    head = {{"ok", false}, {"code", int(e.code())}, {"message", e.what()}};
+  } catch (const std::bad_alloc&) {
+    head = {{"ok", false}, {"code", int(ExitCode::runtime)}, {"message", where + ": out of memory while reading the mesh"}};
+  } catch (const std::exception& e) {
+    head = {{"ok", false}, {"code", int(ExitCode::bad_input)}, {"message", where + ": cannot read it as " + format + ": " + e.what()}};
+  }
+  const std::string text = head.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  const uint64_t n = text.size();
+  writeAll(fd, &n, sizeof n);
+  writeAll(fd, text.data(), text.size());
+  if (head["ok"]) {
+    writeAll(fd, m.mesh.V.data(), size_t(m.mesh.V.size()) * sizeof(double));
+    writeAll(fd, m.mesh.F.data(), size_t(m.mesh.F.size()) * sizeof(int));
+  }
+  ::close(fd);
+  ::_exit(0);
+}
+
+ImportedMesh readWithAssimp(const std::string* path, std::string_view bytes, const std::string& extension,
+                            const std::string& where, const std::string& format, const std::string& name) {
+  double timeout = 120;
+  if (const char* t = std::getenv("TRJ_IMPORT_TIMEOUT")) {
+    const double v = std::atof(t);
+    if (v > 0) timeout = v;
+  }
+  int fds[2];
+  if (::pipe(fds) != 0) throw RuntimeFailure(where + ": cannot start the mesh importer: " + std::strerror(errno));
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]), ::close(fds[1]);
+    throw RuntimeFailure(where + ": cannot start the mesh importer: " + std::strerror(errno));
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    importInChild(fds[1], path, bytes, extension, where, format, name);
+  }
+  ::close(fds[1]);
+  // Everything the child sends, until it closes the pipe or the time is up.
+  std::string got;
+  const auto start = std::chrono::steady_clock::now();
+  bool timedOut = false;
+  char buf[65536];
+  while (true) {
+    const double left = timeout - std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (left <= 0) {
+      timedOut = true;
+      break;
+    }
+    pollfd p{fds[0], POLLIN, 0};
+    const int r = ::poll(&p, 1, int(std::min(left, 1.0) * 1000) + 1);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) continue;
+    const ssize_t k = ::read(fds[0], buf, sizeof buf);
+    if (k < 0 && errno == EINTR) continue;
+    if (k <= 0) break;
+    got.append(buf, size_t(k));
+  }
+  ::close(fds[0]);
+  if (timedOut) ::kill(pid, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  const std::string reader = "the " + format + " importer (assimp)";
+  if (timedOut)
+    throw InputError(where, reader + " did not finish in " + std::to_string(int(timeout)) + " s (TRJ_IMPORT_TIMEOUT); the file is malformed or too large");
+  if (WIFSIGNALED(status))
+    throw InputError(where, reader + " crashed on this file (signal " + std::to_string(WTERMSIG(status)) + "): it is malformed");
+  uint64_t n = 0;
+  if (got.size() < sizeof n) throw InputError(where, reader + " ended without a result (exit " + std::to_string(WEXITSTATUS(status)) + ")");
+  std::memcpy(&n, got.data(), sizeof n);
+  if (n > got.size() - sizeof n) throw InputError(where, reader + " sent a truncated result");
+  const nlohmann::json head = nlohmann::json::parse(got.substr(sizeof n, n));
+  if (!head.at("ok").get<bool>()) {
+    const std::string message = head.at("message").get<std::string>();
+    if (head.at("code").get<int>() == int(ExitCode::runtime)) throw RuntimeFailure(message);
+    throw InputError(message);
+  }
+  ImportedMesh out;
+  out.format = head.at("format").get<std::string>();
+  out.metresPerUnit = head.at("metres").get<double>();
+  out.units = head.at("units").get<std::string>();
+  out.unitsAssumed = head.at("units_assumed").get<bool>();
+  out.upAxis = head.at("up").get<std::string>();
+  out.upAxisSource = head.at("up_source").get<std::string>();
+  out.upAxisAssumed = head.at("up_assumed").get<bool>();
+  out.meshesUsed = head.at("meshes").get<std::vector<std::string>>();
+  out.notes = head.at("notes").get<std::vector<std::string>>();
+  const int64_t nv = head.at("V").get<int64_t>(), nf = head.at("F").get<int64_t>();
+  const size_t need = sizeof n + n + size_t(nv) * 3 * sizeof(double) + size_t(nf) * 3 * sizeof(int);
+  if (nv < 0 || nf < 0 || got.size() != need) throw InputError(where, reader + " sent a truncated result");
+  out.mesh.V.resize(nv, 3);
+  out.mesh.F.resize(nf, 3);
+  std::memcpy(out.mesh.V.data(), got.data() + sizeof n + n, size_t(nv) * 3 * sizeof(double));
+  std::memcpy(out.mesh.F.data(), got.data() + sizeof n + n + size_t(nv) * 3 * sizeof(double), size_t(nf) * 3 * sizeof(int));
   return out;
 }
 
@@ -259,16 +412,16 @@ ImportedMesh finish(ImportedMesh out, const MeshImportOptions& o, const std::str
 
 void refuseMeshNameForObj(const MeshImportOptions& o, const std::string& where) {
   if (!o.name.empty())
-    throw InputError(where, "key 'mesh.name': OBJ files are read as one mesh (their groups are not told apart)");
+    throw InputError(where, "key 'mesh.name': OBJ, PLY and OFF files are read as one mesh (OBJ groups are not told apart)");
 }
 
-/// An OBJ read by trj's own reader: one mesh, in the file's vertex order.
-ImportedMesh objImport(Mesh mesh, const std::string& label) {
+/// An OBJ, PLY or OFF read by trj's own reader: one mesh, in the file's vertex order.
+ImportedMesh ownImport(Mesh mesh, const std::string& label, const std::string& format) {
   ImportedMesh out;
   out.mesh = std::move(mesh);
-  out.format = "OBJ";
-  out.units = "metres (assumed: OBJ files state no unit; key 'mesh.units' sets it)";
-  out.upAxisSource = "assumed: OBJ files state no up axis; key 'mesh.up_axis' sets it";
+  out.format = format;
+  out.units = "metres (assumed: " + format + " files state no unit; key 'mesh.units' sets it)";
+  out.upAxisSource = "assumed: " + format + " files state no up axis; key 'mesh.up_axis' sets it";
   out.meshesUsed.push_back(label + ": " + plural(size_t(out.mesh.numVertices()), "vertex", "vertices") + ", " +
                            plural(size_t(out.mesh.numFaces()), "triangle", "triangles"));
   return out;
@@ -313,7 +466,11 @@ ImportedMesh readMesh(const std::string& path, const MeshImportOptions& options)
   ImportedMesh out;
   if (format == "OBJ") {
     refuseMeshNameForObj(options, path);
-    out = objImport(readObj(path), fs::path(path).filename().string());
+    out = ownImport(readObj(path), fs::path(path).filename().string(), format);
+  } else if (format == "PLY" || format == "OFF") {
+    refuseMeshNameForObj(options, path);
+    const std::string bytes = readFile(path);
+    out = ownImport(format == "PLY" ? parsePly(bytes, path) : parseOff(bytes, path), fs::path(path).filename().string(), format);
   } else {
     const uintmax_t size = fs::file_size(path, ec);
     // assimp's scene and its post-processing copies: some tens of bytes per byte read
@@ -331,7 +488,10 @@ ImportedMesh readMeshFromMemory(std::string_view bytes, const std::string& exten
   ImportedMesh out;
   if (format == "OBJ") {
     refuseMeshNameForObj(options, where);
-    out = objImport(parseObj(std::string(bytes), where), where);
+    out = ownImport(parseObj(std::string(bytes), where), where, format);
+  } else if (format == "PLY" || format == "OFF") {
+    refuseMeshNameForObj(options, where);
+    out = ownImport(format == "PLY" ? parsePly(bytes, where) : parseOff(bytes, where), where, format);
   } else {
     if (bytes.empty()) throw InputError(where, "file is empty");
     out = readWithAssimp(nullptr, bytes, extension, where, format, options.name);

@@ -1,5 +1,7 @@
-// Reading the meshes users have: OBJ through trj's own reader (io/obj.hpp), and FBX,
-// glTF/GLB, PLY, STL, OFF and Collada (DAE) through assimp (libassimp-dev). Every
+// Reading the meshes users have: OBJ, PLY and OFF through trj's own readers
+// (io/obj.hpp, io/ply.hpp, io/off.hpp: assimp's PLY and OFF readers hang, abort, crash
+// or over-allocate on malformed files), and FBX, glTF/GLB, STL and Collada (DAE)
+// through assimp (libassimp-dev). Every
 // format ends as one triangle mesh in the file's own coordinates (scene-graph node
 // transforms applied), with what is known or assumed about its units and up axis,
 // so that callers can turn it Y up for the networks and give results back in the
