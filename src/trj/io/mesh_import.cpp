@@ -4,6 +4,7 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <fcntl.h>
 #include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -240,6 +241,17 @@ ImportedMesh readWithAssimpHere(const std::string* path, std::string_view bytes,
   // checks every index itself (flattenScene).
   const unsigned flags = 0;
   const aiScene* scene = nullptr;
+  // assimp's crashes are expected here (this runs in the importer's child process):
+  // what it or a sanitizer would print then goes nowhere. trj's own code after it
+  // (flattenScene) prints as usual.
+  const int savedStderr = ::dup(2);
+  if (const int devnull = ::open("/dev/null", O_WRONLY); devnull >= 0) ::dup2(devnull, 2), ::close(devnull);
+  struct RestoreStderr {
+    int fd;
+    ~RestoreStderr() {
+      if (fd >= 0) ::dup2(fd, 2), ::close(fd);
+    }
+  } restoreStderr{savedStderr};
   try {
     scene = path ? importer.ReadFile(*path, flags)
                  : importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, extension.c_str() + 1);
@@ -253,6 +265,7 @@ ImportedMesh readWithAssimpHere(const std::string* path, std::string_view bytes,
     msg = msg.substr(0, msg.find('\n'));
     throw InputError(where, "cannot read it as " + format + (msg.empty() ? std::string() : ": " + msg));
   }
+  if (restoreStderr.fd >= 0) ::dup2(restoreStderr.fd, 2), ::close(restoreStderr.fd), restoreStderr.fd = -1;
   if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)
     throw InputError(where, "the " + format + " importer read an incomplete scene (no usable mesh)");
   ImportedMesh out = flattenScene(*scene, where, name);
