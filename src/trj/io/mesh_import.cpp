@@ -340,6 +340,9 @@ ImportedMesh readWithAssimp(const std::string* path, std::string_view bytes, con
   }
   if (pid == 0) {
     ::close(fds[0]);
+    // The parent's crash handlers (a sanitizer's, libFuzzer's) are not the child's: a
+    // crash in assimp ends the child by its signal, which the parent reports.
+    for (int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
     importInChild(fds[1], path, bytes, extension, where, format, name);
   }
   ::close(fds[1]);
