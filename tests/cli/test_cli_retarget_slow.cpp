@@ -193,13 +193,14 @@ std::vector<Target> hardTargets() {
     t.push_back({"buttons", concat(parts), "21 connected components"});
   }
   {
-    // Not welded (as STL conversions are): every face its own component.
+    // Not welded (as STL conversions are): every face its own component until trj's
+    // weld (retarget/target_mesh.hpp) joins the corners back into one surface.
     Mesh m = capsuleLike(), u;
     u.V.resize(3 * m.numFaces(), 3);
     u.F.resize(m.numFaces(), 3);
     for (int f = 0; f < m.numFaces(); ++f)
       for (int c = 0; c < 3; ++c) u.V.row(3 * f + c) = m.V.row(m.F(f, c)), u.F(f, c) = 3 * f + c;
-    t.push_back({"unwelded", u, "320 connected components"});
+    t.push_back({"unwelded", u, "welded 798 vertices onto others at the same place"});
   }
   {
     // Two closed cones touching at their apex: a non-manifold (bow-tie) vertex.
