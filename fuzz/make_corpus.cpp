@@ -4,9 +4,6 @@
 // point of entry_points.hpp and prints how many seeds each reader got and how many
 // of them it accepts (a seed the reader refuses explores only its error paths).
 // Usage: trj_fuzz_make_corpus <out folder> [a BVH file to take the hierarchy of]
-#include <assimp/Exporter.hpp>
-#include <assimp/scene.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +11,7 @@
 #include <sstream>
 
 #include "entry_points.hpp"
+#include "support/assimp_scenes.hpp"
 #include "support/motions.hpp"
 #include "support/tiny_configs.hpp"
 #include "trj/core/atomic_file.hpp"
@@ -266,27 +264,8 @@ void meshSeeds() {
   add("mesh", "ply", tagged(".ply", ply.str()));
   add("mesh", "off", tagged(".off", off.str()));
   add("mesh", "stl", tagged(".stl", stl.str()));
-  // glTF (binary and text with an embedded buffer), FBX (ASCII) and Collada: assimp's exporters.
-  auto scene = std::make_unique<aiScene>();
-  scene->mRootNode = new aiNode("root");
-  scene->mNumMaterials = 1;
-  scene->mMaterials = new aiMaterial*[1]{new aiMaterial};
-  scene->mNumMeshes = 1;
-  scene->mMeshes = new aiMesh*[1]{new aiMesh};
-  aiMesh& m = *scene->mMeshes[0];
-  m.mName = "ico";
-  m.mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
-  m.mNumVertices = unsigned(ico.numVertices());
-  m.mVertices = new aiVector3D[m.mNumVertices];
-  for (int v = 0; v < ico.numVertices(); ++v) m.mVertices[v] = aiVector3D(float(ico.V(v, 0)), float(ico.V(v, 1)), float(ico.V(v, 2)));
-  m.mNumFaces = unsigned(ico.numFaces());
-  m.mFaces = new aiFace[m.mNumFaces];
-  for (int f = 0; f < ico.numFaces(); ++f) {
-    m.mFaces[f].mNumIndices = 3;
-    m.mFaces[f].mIndices = new unsigned[3]{unsigned(ico.F(f, 0)), unsigned(ico.F(f, 1)), unsigned(ico.F(f, 2))};
-  }
-  scene->mRootNode->mNumMeshes = 1;
-  scene->mRootNode->mMeshes = new unsigned[1]{0};
+  // GLB, ASCII FBX, Collada, binary PLY and STL: assimp's exporters.
+  const auto scene = test::sceneOf({{"ico", ico}});
   Assimp::Exporter exporter;
   for (const auto& [id, ext] : std::vector<std::pair<std::string, std::string>>{
            {"glb2", ".glb"}, {"fbxa", ".fbx"}, {"collada", ".dae"}, {"plyb", ".ply"}, {"stlb", ".stl"}}) {

@@ -105,7 +105,7 @@ TEST(CliMeshFormats, AZUpFbxInCentimetresComesOutInItsOwnFrameLikeTheYUpObj) {
   // The body in 3ds Max's frame: Z up, centimetres. File = (x, -z, y) * 100 of Y up.
   Mesh zUp = body;
   for (int v = 0; v < body.numVertices(); ++v) zUp.V.row(v) = 100.0 * Eigen::RowVector3d(body.V(v, 0), -body.V(v, 2), body.V(v, 1));
-  exportScene(*sceneOf({{"Body", zUp}}), "fbxa", dir / "y.fbx");
+  ASSERT_EQ(exportScene(*sceneOf({{"Body", zUp}}), "fbxa", dir / "y.fbx"), "");
   std::string text = readFile((dir / "y.fbx").string());
   text = std::regex_replace(text, std::regex(R"(P: "UpAxis", "int", "Integer", "", 1)"), R"(P: "UpAxis", "int", "Integer", "", 2)");
   writeFileAtomic((dir / "body_max.fbx").string(), text);  // UnitScaleFactor 1: centimetres

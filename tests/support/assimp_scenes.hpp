@@ -1,8 +1,6 @@
-// Scenes for assimp's exporters: the mesh-import tests write every format trj reads
-// from meshes they build (tests link trj::assimp for this).
+// Scenes for assimp's exporters: the mesh-import tests and the mesh fuzzing seeds
+// write every format trj reads from meshes they build (both link trj::assimp).
 #pragma once
-
-#include <gtest/gtest.h>
 
 #include <assimp/Exporter.hpp>
 #include <assimp/scene.h>
@@ -57,10 +55,12 @@ inline std::unique_ptr<aiScene> sceneOf(const std::vector<std::pair<std::string,
   return s;
 }
 
-/// Writes `s` with assimp's exporter `formatId` ("ply", "fbxa", "glb2", ...).
-inline void exportScene(const aiScene& s, const std::string& formatId, const std::filesystem::path& path) {
+/// Writes `s` with assimp's exporter `formatId` ("ply", "fbxa", "glb2", ...); "" on
+/// success, else the exporter's message.
+inline std::string exportScene(const aiScene& s, const std::string& formatId, const std::filesystem::path& path) {
   Assimp::Exporter ex;
-  ASSERT_EQ(ex.Export(&s, formatId, path.string()), AI_SUCCESS) << formatId << ": " << ex.GetErrorString();
+  if (ex.Export(&s, formatId, path.string()) == AI_SUCCESS) return "";
+  return formatId + ": " + ex.GetErrorString();
 }
 
 }  // namespace trj::test

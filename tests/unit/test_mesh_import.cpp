@@ -63,7 +63,7 @@ TEST(MeshImport, EveryFormatReadsBackTheSurfaceItWasWritten) {
                         Case{"stlb", "b.stl", "STL"}, Case{"gltf2", "a.gltf", "glTF"}, Case{"glb2", "a.glb", "glTF"},
                         Case{"collada", "a.dae", "Collada"}, Case{"fbxa", "a.fbx", "FBX"}, Case{"obj", "a.obj", "OBJ"}}) {
     SCOPED_TRACE(c.file);
-    exportScene(*scene, c.id, dir / c.file);
+    ASSERT_EQ(exportScene(*scene, c.id, dir / c.file), "");
     const ImportedMesh m = readMesh((dir / c.file).string());
     EXPECT_EQ(m.format, c.format);
     EXPECT_EQ(m.mesh.numFaces(), 80);
@@ -103,7 +103,7 @@ TEST(MeshImport, FbxUnitsAndUpAxisAreReadFromItsGlobalSettings) {
   const fs::path dir = tempDir("mesh_import_fbx");
   Mesh tall = icosphere(1);
   tall.V.col(2) *= 3.0;  // tall along Z: a Z-up character
-  exportScene(*sceneOf({{"body", tall}}), "fbxa", dir / "y.fbx");
+  ASSERT_EQ(exportScene(*sceneOf({{"body", tall}}), "fbxa", dir / "y.fbx"), "");
   // 3ds Max's frame: Z up, inches (2.54 cm a unit).
   std::string text = readFile((dir / "y.fbx").string());
   text = std::regex_replace(text, std::regex(R"(P: "UpAxis", "int", "Integer", "", 1)"), R"(P: "UpAxis", "int", "Integer", "", 2)");
@@ -150,7 +150,7 @@ TEST(MeshImport, EveryUpAxisTurnsToYUpByARotation) {
 TEST(MeshImport, ScenesOfSeveralMeshesAreMergedOrOneIsTakenByName) {
   const fs::path dir = tempDir("mesh_import_scene");
   const Mesh a = icosphere(1), b = icosphere(0);
-  exportScene(*sceneOf({{"Body", a}, {"Eyes", b}}, {aiVector3D(0, 0, 0), aiVector3D(0, 5, 0)}), "glb2", dir / "s.glb");
+  ASSERT_EQ(exportScene(*sceneOf({{"Body", a}, {"Eyes", b}}, {aiVector3D(0, 0, 0), aiVector3D(0, 5, 0)}), "glb2", dir / "s.glb"), "");
   const ImportedMesh all = readMesh((dir / "s.glb").string());
   EXPECT_EQ(all.mesh.numVertices(), a.numVertices() + b.numVertices());
   EXPECT_EQ(all.mesh.numFaces(), a.numFaces() + b.numFaces());
@@ -183,7 +183,7 @@ TEST(MeshImport, ARigIsIgnoredAndSaidSo) {
   m->mBones[0]->mWeights = new aiVertexWeight[m->mNumVertices];
   for (unsigned v = 0; v < m->mNumVertices; ++v) m->mBones[0]->mWeights[v] = aiVertexWeight(v, 1.0f);
   scene->mRootNode->mName = "root_node";
-  exportScene(*scene, "glb2", dir / "rig.glb");
+  ASSERT_EQ(exportScene(*scene, "glb2", dir / "rig.glb"), "");
   const ImportedMesh r = readMesh((dir / "rig.glb").string());
   EXPECT_EQ(r.mesh.numFaces(), 80);
   bool said = false;
@@ -293,7 +293,7 @@ TEST(Weld, JoinsCoincidentVerticesToTheFirstAndKeepsTheRestInOrder) {
 
 TEST(MeshImport, InfoDescribesEveryFormatWithWhatItAssumed) {
   const fs::path dir = tempDir("mesh_import_info");
-  exportScene(*sceneOf({{"ball", icosphere(1)}}), "stl", dir / "ball.stl");
+  ASSERT_EQ(exportScene(*sceneOf({{"ball", icosphere(1)}}), "stl", dir / "ball.stl"), "");
   const nlohmann::json j = describeFile((dir / "ball.stl").string());
   EXPECT_EQ(j.at("kind"), "mesh");
   EXPECT_EQ(j.at("format"), "STL");

@@ -241,31 +241,33 @@ ImportedMesh readWithAssimpHere(const std::string* path, std::string_view bytes,
   // checks every index itself (flattenScene).
   const unsigned flags = 0;
   const aiScene* scene = nullptr;
-  // assimp's crashes are expected here (this runs in the importer's child process):
-  // what it or a sanitizer would print then goes nowhere. trj's own code after it
-  // (flattenScene) prints as usual.
-  const int savedStderr = ::dup(2);
-  if (const int devnull = ::open("/dev/null", O_WRONLY); devnull >= 0) ::dup2(devnull, 2), ::close(devnull);
-  struct RestoreStderr {
-    int fd;
-    ~RestoreStderr() {
-      if (fd >= 0) ::dup2(fd, 2), ::close(fd);
+  {
+    // assimp's crashes are expected here (this runs in the importer's child process):
+    // what it or a sanitizer would print goes nowhere while it reads. trj's own code
+    // after it (flattenScene) prints as usual.
+    struct SilencedStderr {
+      int saved = ::dup(2);
+      SilencedStderr() {
+        if (const int devnull = ::open("/dev/null", O_WRONLY); devnull >= 0) ::dup2(devnull, 2), ::close(devnull);
+      }
+      ~SilencedStderr() {
+        if (saved >= 0) ::dup2(saved, 2), ::close(saved);
+      }
+    } quiet;
+    try {
+      scene = path ? importer.ReadFile(*path, flags)
+                   : importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, extension.c_str() + 1);
+    } catch (const std::bad_alloc&) {
+      throw RuntimeFailure(where + ": out of memory while reading the mesh");
+    } catch (const std::exception& e) {
+      throw InputError(where, std::string("cannot read it as ") + format + ": " + e.what());
     }
-  } restoreStderr{savedStderr};
-  try {
-    scene = path ? importer.ReadFile(*path, flags)
-                 : importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, extension.c_str() + 1);
-  } catch (const std::bad_alloc&) {
-    throw RuntimeFailure(where + ": out of memory while reading the mesh");
-  } catch (const std::exception& e) {
-    throw InputError(where, std::string("cannot read it as ") + format + ": " + e.what());
   }
   if (!scene) {
     std::string msg = importer.GetErrorString();
     msg = msg.substr(0, msg.find('\n'));
     throw InputError(where, "cannot read it as " + format + (msg.empty() ? std::string() : ": " + msg));
   }
-  if (restoreStderr.fd >= 0) ::dup2(restoreStderr.fd, 2), ::close(restoreStderr.fd), restoreStderr.fd = -1;
   if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)
     throw InputError(where, "the " + format + " importer read an incomplete scene (no usable mesh)");
   ImportedMesh out = flattenScene(*scene, where, name);
@@ -426,7 +428,8 @@ ImportedMesh finish(ImportedMesh out, const MeshImportOptions& o, const std::str
   return out;
 }
 
-void refuseMeshNameForObj(const MeshImportOptions& o, const std::string& where) {
+/// OBJ, PLY and OFF files hold one mesh: a mesh name cannot pick one.
+void refuseMeshName(const MeshImportOptions& o, const std::string& where) {
   if (!o.name.empty())
     throw InputError(where, "key 'mesh.name': OBJ, PLY and OFF files are read as one mesh (OBJ groups are not told apart)");
 }
@@ -481,10 +484,10 @@ ImportedMesh readMesh(const std::string& path, const MeshImportOptions& options)
   if (fs::is_directory(path, ec)) throw InputError(path, "is a folder, expected a mesh file");
   ImportedMesh out;
   if (format == "OBJ") {
-    refuseMeshNameForObj(options, path);
+    refuseMeshName(options, path);
     out = ownImport(readObj(path), fs::path(path).filename().string(), format);
   } else if (format == "PLY" || format == "OFF") {
-    refuseMeshNameForObj(options, path);
+    refuseMeshName(options, path);
     const std::string bytes = readFile(path);
     out = ownImport(format == "PLY" ? parsePly(bytes, path) : parseOff(bytes, path), fs::path(path).filename().string(), format);
   } else {
@@ -503,10 +506,10 @@ ImportedMesh readMeshFromMemory(std::string_view bytes, const std::string& exten
   requireMemory(24.0 * double(bytes.size()), where, "to read this " + format + " file");
   ImportedMesh out;
   if (format == "OBJ") {
-    refuseMeshNameForObj(options, where);
+    refuseMeshName(options, where);
     out = ownImport(parseObj(std::string(bytes), where), where, format);
   } else if (format == "PLY" || format == "OFF") {
-    refuseMeshNameForObj(options, where);
+    refuseMeshName(options, where);
     out = ownImport(format == "PLY" ? parsePly(bytes, where) : parseOff(bytes, where), where, format);
   } else {
     if (bytes.empty()) throw InputError(where, "file is empty");

@@ -105,14 +105,11 @@ Mesh parseOff(std::string_view text, const std::string& where) {
              std::to_string(vertices) + " vertices (counted from 0)");
       idx.push_back(int(x));
     }
-    for (size_t j = 1; j + 1 < idx.size(); ++j) F.insert(F.end(), {idx[0], idx[j], idx[j + 1]});
+    appendFan(F, idx);
   }
   if (V.empty()) throw InputError(where, "no vertices");
   if (F.empty()) throw InputError(where, "no faces with three corners or more");
-  Mesh m;
-  m.V = Eigen::Map<const Vertices>(V.data(), Eigen::Index(V.size() / 3), 3);
-  m.F = Eigen::Map<const Faces>(F.data(), Eigen::Index(F.size() / 3), 3);
-  return m;
+  return meshFromFlat(V, F);
 }
 
 }  // namespace trj

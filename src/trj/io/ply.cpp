@@ -216,11 +216,7 @@ Mesh parsePly(std::string_view bytes, const std::string& where) {
               throw InputError(where, entry + " uses vertex " + (std::abs(x) < 1e15 ? std::to_string(int64_t(x)) : std::to_string(x)) +
                                           ", but the file has " +
                                           std::to_string(std::max<int64_t>(vertexCount, 0)) + " vertices (before its faces)");
-          for (size_t j = 1; j + 1 < items.size(); ++j) {
-            F.push_back(int(items[0]));
-            F.push_back(int(items[j]));
-            F.push_back(int(items[j + 1]));
-          }
+          appendFan(F, std::vector<int>(items.begin(), items.end()));
         }
       }
       if (isVertex) {
@@ -232,10 +228,7 @@ Mesh parsePly(std::string_view bytes, const std::string& where) {
   }
   if (V.empty()) throw InputError(where, "no vertices (element 'vertex')");
   if (F.empty()) throw InputError(where, "no faces with three corners or more (element 'face')");
-  Mesh m;
-  m.V = Eigen::Map<const Vertices>(V.data(), Eigen::Index(V.size() / 3), 3);
-  m.F = Eigen::Map<const Faces>(F.data(), Eigen::Index(F.size() / 3), 3);
-  return m;
+  return meshFromFlat(V, F);
 }
 
 }  // namespace trj

@@ -113,36 +113,9 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress,
   std::vector<std::string> candidates;
   if (!cfg.checkpoint.empty()) candidates.push_back(cfg.checkpoint);
   candidates.insert(candidates.end(), cfg.checkpoints.begin(), cfg.checkpoints.end());
-  if (!cfg.model.empty() || candidates.empty()) {
-    // The shipped models: the one named, or every one for chooseCheckpoint to pick from.
-    const std::string manifest = shippedModelsManifest();
-    std::error_code ec;
-    if (!cfg.model.empty() && !candidates.empty())
-      throw InputError("retarget", "give a checkpoint (--checkpoint) or a shipped model (--model), not both");
-    if (fs::exists(manifest, ec)) {
-      const std::vector<ShippedModel> models = readModelManifest(manifest);
-      for (const ShippedModel& m : models) {
-        if (!cfg.model.empty() && m.name != cfg.model) continue;
-        const std::string problem = verifyShippedModel(m);
-        if (!problem.empty()) {
-          if (!cfg.model.empty()) throw InputError(m.file, "shipped model '" + m.name + "': " + problem + " (" + manifest + ")");
-          spdlog::warn("shipped model '{}' ({}) left out: {}", m.name, m.file, problem);
-          continue;
-        }
-        candidates.push_back(m.file);
-      }
-      if (!cfg.model.empty() && candidates.empty()) findShippedModel(models, cfg.model, manifest);  // throws, listing names
-    } else if (!cfg.model.empty()) {
-      throw InputError(manifest, "no model manifest, so no shipped model '" + cfg.model + "'");
-    }
-    if (candidates.empty()) {
-      const std::string shipped = shippedGeneralModel();
-      if (!fs::exists(shipped, ec))
-        throw InputError("retarget", "no checkpoint given (--checkpoint or key 'checkpoint') and no shipped model (" + manifest +
-                                         ", " + shipped + ")");
-      candidates.push_back(shipped);
-    }
-  }
+  if (!cfg.model.empty() && !candidates.empty())
+    throw InputError("retarget", "give a checkpoint (--checkpoint) or a shipped model (--model), not both");
+  if (candidates.empty()) candidates = shippedCandidates(cfg.model, shippedGeneralModel());
   const CheckpointChoice choice = chooseCheckpoint(candidates, cfg.motion);
   cfg.checkpoint = choice.path;
   if (choice.warning) spdlog::warn("retarget: {}: {}", choice.path, choice.reason);

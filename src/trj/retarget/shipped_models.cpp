@@ -1,5 +1,7 @@
 #include "trj/retarget/shipped_models.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <filesystem>
 #include <set>
 
@@ -67,6 +69,35 @@ std::string verifyShippedModel(const ShippedModel& m) {
   if (int64_t(size) != m.bytes) return std::to_string(size) + " bytes, the manifest says " + std::to_string(m.bytes);
   if (sha256OfFile(m.file) != m.sha256) return "checksum differs from the manifest's";
   return "";
+}
+
+std::vector<std::string> shippedCandidates(const std::string& model, const std::string& fallback) {
+  const std::string manifest = shippedModelsManifest();
+  std::error_code ec;
+  std::vector<std::string> candidates;
+  if (fs::exists(manifest, ec)) {
+    const std::vector<ShippedModel> models = readModelManifest(manifest);
+    if (!model.empty()) {
+      const ShippedModel& m = findShippedModel(models, model, manifest);
+      const std::string problem = verifyShippedModel(m);
+      if (!problem.empty()) throw InputError(m.file, "shipped model '" + m.name + "': " + problem + " (" + manifest + ")");
+      return {m.file};
+    }
+    for (const ShippedModel& m : models) {
+      const std::string problem = verifyShippedModel(m);
+      if (problem.empty()) candidates.push_back(m.file);
+      else spdlog::warn("shipped model '{}' ({}) left out: {}", m.name, m.file, problem);
+    }
+  } else if (!model.empty()) {
+    throw InputError(manifest, "no model manifest, so no shipped model '" + model + "'");
+  }
+  if (candidates.empty()) {
+    if (!fs::exists(fallback, ec))
+      throw InputError("retarget", "no checkpoint given (--checkpoint or key 'checkpoint') and no shipped model (" + manifest +
+                                       ", " + fallback + ")");
+    candidates.push_back(fallback);
+  }
+  return candidates;
 }
 
 }  // namespace trj
