@@ -304,6 +304,14 @@ def table(res):
             lines.append(f"matmul limit, {p['threads']} thread(s): best GEMM {p['big_gemm_gflops']:.0f} GFLOP/s; "
                          f"trj's frame ({s['limit']['gemm_gflop_per_frame']:.2f} GFLOP after the splits) at the shapes' "
                          f"best rates: {s['limit']['limit_fps'][str(p['threads'])]:.1f} frames/s")
+        # The probe's rates are a per-layer schedule's (each product shared by all threads);
+        # trj's blocked MLPs (nn/fused.hpp) keep each core on its own rows, bounded by
+        # the cores' count times the 1-thread rate instead.
+        one = s["limit"]["limit_fps"].get("1")
+        for p in s["limit"]["runs"]:
+            if one and p["threads"] > 1:
+                lines.append(f"independent cores, {p['threads']} threads ({p['threads']} x the 1-thread rate): "
+                             f"{p['threads'] * one:.1f} frames/s")
     if "train" in s:
         header("training step (32 frames, release sizes)", "trj s/step (mean, best)", "peer s/step (huge pages; mean, best)",
                "peer / trj (mean; best)", "trj peak RSS", "peer peak RSS")

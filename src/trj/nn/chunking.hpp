@@ -1,5 +1,5 @@
-// Inference-time chunking shared by the networks: with no graph kept, a per-frame
-// MLP over a whole window, or an attention encoder over every face, runs on
+// Inference-time chunking shared by the networks: with no graph kept, an attention
+// encoder over every face, or a per-frame MLP over a whole window, runs on
 // slices so that peak memory stays a fraction of the full activations (while a
 // graph is kept, the whole tensor goes through at once). Values are identical.
 #pragma once
@@ -11,12 +11,11 @@
 
 namespace trj::chunking {
 
-/// Rows (frames x faces) per chunk of the per-frame MLPs at inference: a whole
-/// window's (32 frames, 13,776 faces, 512) activations would take 900 MB; 8,192
-/// rows of 512 floats take 16 MB, small enough that the broadcast-add, ReLU and
-/// bias passes over a chunk stay in cache for the next layer's product. Measured on
-/// the 13,776-face mesh at release widths (docs/performance.md): 8,192 rows gave
-/// 17.8 frames/s on 2 threads against 16.4 with 32,768 (2,048 and 4,096: 17.1-17.2).
+/// Rows (frames x faces) per chunk of a per-frame MLP at inference where its input
+/// is a whole (frames, faces, width) tensor (f_R with residual_frame_input "posing");
+/// the split first layers go through nn/fused.hpp's broadcastMlp instead, which
+/// needs no chunks. 8,192 rows of 512 floats take 16 MB: the broadcast-add, ReLU and
+/// bias passes over a chunk stay in cache for the next layer's product.
 constexpr int64_t kInferenceRows = 8192;
 /// Faces per chunk of the attention encoders at inference: their keys and values
 /// are (faces, frames, heads x head_dim), 113 MB each on a 13,776-face mesh.

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "trj/core/error.hpp"
+#include "trj/nn/fused.hpp"
 
 namespace trj {
 
@@ -36,6 +37,13 @@ torch::Tensor MlpImpl::forwardFromActivated(torch::Tensor h) {
     if (i + 1 < layers_.size() || reluAtEnd_) h = torch::relu_(h);
   }
   return h;
+}
+
+torch::Tensor MlpImpl::forwardFromBroadcast(const torch::Tensor& perRow, const torch::Tensor& perFrame) {
+  if (layers_.size() == 1) return broadcastAddRelu(perRow, perFrame);
+  std::vector<torch::Tensor> params;
+  for (size_t i = 1; i < layers_.size(); ++i) params.push_back(layers_[i]->weight), params.push_back(layers_[i]->bias);
+  return broadcastMlp(perRow, perFrame, params, reluAtEnd_);
 }
 
 SplitInput::SplitInput(torch::nn::Linear layer, std::vector<int64_t> slices)

@@ -23,6 +23,10 @@ class MlpImpl : public torch::nn::Module {
   /// Applies layers 1..n to the first layer's activation (after its ReLU, e.g.
   /// broadcastAddRelu's output, nn/fused.hpp).
   torch::Tensor forwardFromActivated(torch::Tensor firstActivation);
+  /// forwardFromActivated(broadcastAddRelu(perRow, perFrame)) through the fused
+  /// broadcastMlp (nn/fused.hpp): perRow (R, h) the first layer's per-row part with
+  /// its bias, perFrame (n, h) its per-frame part -> (n, R, out).
+  torch::Tensor forwardFromBroadcast(const torch::Tensor& perRow, const torch::Tensor& perFrame);
   torch::nn::Linear first() { return layers_[0]; }
   int64_t inputWidth() const { return widths_.front(); }
 

@@ -1,7 +1,6 @@
 #include "trj/nn/posing.hpp"
 
 #include "trj/core/error.hpp"
-#include "trj/nn/chunking.hpp"
 #include "trj/nn/fused.hpp"
 
 namespace trj {
@@ -44,21 +43,17 @@ torch::Tensor rotationsFrom6d(const torch::Tensor& poses) {
 
 torch::Tensor PosingNetwork::fromFirstLayer(const MeshFeatures& mesh, const torch::Tensor& faceTerm,
                                             const torch::Tensor& weights, const torch::Tensor& poses) {
-  const int64_t F = mesh.numFaces(), h = faceTerm.size(1);
+  const int64_t F = mesh.numFaces();
   torch::Tensor restDelta = restAnchor_ ? net_->forwardFromFirst(faceTerm) : torch::Tensor();  // (F, 9)
-  // Chunked over frames at inference; a chunk holds the frames' first-layer pose
-  // terms (h) and, for bone_blend, their poses.
-  torch::Tensor perFrame = in_.part(2, poses);  // (W, h)
-  if (weights.defined()) perFrame = torch::cat({perFrame, poses}, 1);
-  return chunking::chunked(perFrame, 0, chunking::framesPerChunk(F), [&](const torch::Tensor& chunk) {
-    torch::Tensor delta = net_->forwardFromActivated(broadcastAddRelu(faceTerm, chunk.narrow(1, 0, h)));
-    if (restDelta.defined()) delta = delta - restDelta.unsqueeze(0);
-    if (!weights.defined()) return mesh.J0 + delta;  // eq. 5: J^P = J0 + Delta
-    // bone_blend: (sum_j w_fj G_j) J0_f per frame and face, J row-major (J[d][c] = dx_d / dp_c).
-    const torch::Tensor G = rotationsFrom6d(chunk.narrow(1, h, chunk.size(1) - h));  // (w, J, 3, 3)
-    const torch::Tensor M = torch::einsum("fj,wjab->wfab", {weights, G});                 // (w, F, 3, 3)
-    return torch::matmul(M, mesh.J0.view({F, 3, 3})).view({-1, F, 9}) + delta;
-  });
+  // The whole window at once: broadcastMlp goes through it block by block, so that
+  // only the (W, F, 9) output is ever whole.
+  torch::Tensor delta = net_->forwardFromBroadcast(faceTerm, in_.part(2, poses));  // (W, F, 9)
+  if (restDelta.defined()) delta = delta - restDelta.unsqueeze(0);
+  if (!weights.defined()) return mesh.J0 + delta;  // eq. 5: J^P = J0 + Delta
+  // bone_blend: (sum_j w_fj G_j) J0_f per frame and face, J row-major (J[d][c] = dx_d / dp_c).
+  const torch::Tensor G = rotationsFrom6d(poses);                                 // (W, J, 3, 3)
+  const torch::Tensor M = torch::einsum("fj,wjab->wfab", {weights, G});           // (W, F, 3, 3)
+  return torch::matmul(M, mesh.J0.view({F, 3, 3})).view({-1, F, 9}) + delta;
 }
 
 }  // namespace trj

@@ -5,7 +5,6 @@
 #include <optional>
 
 #include "trj/nn/chunking.hpp"
-#include "trj/nn/fused.hpp"
 
 namespace trj {
 
@@ -59,11 +58,12 @@ torch::Tensor ResidualNetwork::forward(const torch::Tensor& JP, const torch::Ten
                              in_.bias();  // (F, h)
   torch::Tensor frameTerm = in_.part(4, sinusoidalEncoding(times.unsqueeze(-1), timeFrequencies_));  // (W, h)
   if (frameInput_ == "pose") frameTerm = frameTerm + in_.part(5, poses);
-  // Chunked by frames at inference; "posing" adds a per-face-and-frame term per chunk.
+  // The whole window through broadcastMlp; "posing" adds a per-face-and-frame term,
+  // chunked by frames at inference.
   const torch::Tensor frames = torch::arange(W, torch::kLong);
-  torch::Tensor rate = chunked(frames, 0, chunking::framesPerChunk(F), [&](const torch::Tensor& idx) {
+  torch::Tensor rate = frameInput_ != "posing" ? net_->forwardFromBroadcast(windowTerm, frameTerm)
+                       : chunked(frames, 0, chunking::framesPerChunk(F), [&](const torch::Tensor& idx) {
     const int64_t first = idx[0].item<int64_t>(), n = idx.size(0);
-    if (frameInput_ != "posing") return net_->forwardFromActivated(broadcastAddRelu(windowTerm, frameTerm.narrow(0, first, n)));
     torch::Tensor x = windowTerm.unsqueeze(0) + frameTerm.narrow(0, first, n).unsqueeze(1);  // (n, F, h)
     x = x + in_.part(5, jacFC->forward(JP.narrow(0, first, n)));
     return net_->forwardFromFirst(x, true);

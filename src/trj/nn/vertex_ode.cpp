@@ -1,8 +1,5 @@
 #include "trj/nn/vertex_ode.hpp"
 
-#include "trj/nn/chunking.hpp"
-#include "trj/nn/fused.hpp"
-
 namespace trj {
 
 VertexOde::VertexOde(torch::nn::Module& owner, const ModelConfig& c, int64_t poseDim)
@@ -25,10 +22,7 @@ torch::Tensor VertexOde::forward(const MeshFeatures& mesh, const torch::Tensor& 
   torch::Tensor vertexTerm = in_.part(0, vertexMlp_->forward(mesh.vertexInput)) + in_.part(1, mesh.vertexWks) +
                              in_.part(2, betaFC_->forward(betas)) + in_.bias();  // (V, h)
   torch::Tensor frameTerm = in_.part(3, poses) + in_.part(4, t);                  // (W, h)
-  torch::Tensor velocity =
-      chunking::chunked(frameTerm, 0, chunking::framesPerChunk(vertexTerm.size(0)), [&](const torch::Tensor& fr) {
-        return net_->forwardFromActivated(broadcastAddRelu(vertexTerm, fr));
-      });  // (W, V, 3)
+  torch::Tensor velocity = net_->forwardFromBroadcast(vertexTerm, frameTerm);  // (W, V, 3)
   // Euler: X_k = X_0 + dt * sum_{j<k} v_j.
   torch::Tensor steps = torch::cumsum(velocity, 0) - velocity;
   torch::Tensor X = position.unsqueeze(0) + float(dt) * steps;
