@@ -117,3 +117,52 @@ TEST(CliModels, RetargetPicksTheModelOfTheMotionElseTheGeneralOne) {
   const auto summary = nlohmann::json::parse(readFile((dir / "named" / "body" / "summary.json").string()));
   EXPECT_NE(summary.at("checkpoint").get<std::string>().find("models/general/trj.pt"), std::string::npos);
 }
+
+TEST(CliModels, OnlyTheModelTakenIsReadAndABrokenOneFallsBackToTheNext) {
+  // A models/ folder with the general model and two per-motion ones, one of them
+  // broken: retarget reads and checks only the model it takes.
+  const nlohmann::json m = manifest();
+  std::vector<nlohmann::json> perMotion;
+  nlohmann::json general;
+  for (const auto& e : m.at("models")) {
+    if (e.at("name") == "general") general = e;
+    else if (e.at("categories").size() == 1 && perMotion.size() < 2) perMotion.push_back(e);
+  }
+  if (perMotion.size() < 2) GTEST_SKIP() << "the manifest lists fewer than two per-motion models";
+  auto dir = tempDir("cli-models-lazy");
+  nlohmann::json entries = nlohmann::json::array({general});
+  for (const auto& e : perMotion) entries.push_back(e);
+  for (const auto& e : entries) {
+    const fs::path file = dir / "models" / e.at("file").get<std::string>();
+    fs::create_directories(file.parent_path());
+    fs::copy_file(kModels / e.at("file").get<std::string>(), file);
+  }
+  nlohmann::json local = m;
+  local["models"] = entries;
+  writeFileAtomic((dir / "models" / "manifest.json").string(), local.dump(2));
+  ASSERT_EQ(runTrj("-q make-mesh body --faces 500 --out " + (dir / "body.obj").string()).exitCode, 0);
+  auto breakModel = [&](const nlohmann::json& e) {
+    const fs::path file = dir / "models" / e.at("file").get<std::string>();
+    std::string bytes = readFile(file.string());
+    bytes[bytes.size() / 2] ^= 1;
+    fs::remove(file);
+    writeFileAtomic(file.string(), bytes);
+  };
+  auto retarget = [&](const std::string& motion, const std::string& out) {
+    RunResult r = runIn(dir, "--threads 2 retarget --motion " + motion + " --frames 4 --mesh body.obj --out " + out);
+    EXPECT_EQ(r.exitCode, 0) << r.err;
+    const auto summary = nlohmann::json::parse(readFile((dir / out / "body" / "summary.json").string()));
+    return std::make_pair(summary.at("checkpoint").get<std::string>(), r.err + r.out);
+  };
+  const std::string first = perMotion[0].at("name"), second = perMotion[1].at("name");
+  breakModel(perMotion[1]);
+  // The first motion's model is taken; the broken second one is not read, so not named.
+  auto [taken, log] = retarget(first, "a");
+  EXPECT_NE(taken.find("models/" + first + "/trj.pt"), std::string::npos) << taken;
+  EXPECT_EQ(log.find("left out"), std::string::npos) << log;
+  // The second motion's model is broken: left out with a warning naming it, the general one taken.
+  std::tie(taken, log) = retarget(second, "b");
+  EXPECT_NE(taken.find("models/general/trj.pt"), std::string::npos) << taken;
+  EXPECT_NE(log.find("shipped model '" + second + "'"), std::string::npos) << log;
+  EXPECT_NE(log.find("left out: checksum differs"), std::string::npos) << log;
+}

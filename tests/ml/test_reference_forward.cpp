@@ -4,9 +4,10 @@
 // every face and frame, f_R once per Euler step, attention as matrix products, no
 // chunking, no in-place ReLU. The optimisations (first-layer splits, f_R batched
 // over a window with Euler as a cumulative sum, chunked inference, in-place ReLU,
-// attention as broadcast products) must leave the vertices where the plain pass
-// puts them: within 1e-5 of the mesh's size, over two windows (the carried state
-// and A^R's tokens included), at inference and with the graph kept.
+// attention as broadcast products, the MLPs block by block) must leave the vertices
+// where the plain pass puts them: within 1e-5 of the mesh's size, over two
+// windows (the carried state and A^R's tokens included), at inference and with the
+// graph kept.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -103,8 +104,8 @@ TEST(ReferenceForward, OptimisedWindowsPutTheVerticesWhereThePlainPassDoes) {
   config.window = 4;
   config.features.wks_eigenpairs = 12;
   config.features.wks_energies = 10;
-  // More faces than an inference chunk of the attention (2,048) and of the
-  // per-frame MLPs (8,192 rows: one frame here), so the chunked paths run.
+  // More faces than an inference chunk of the attention (2,048) and than a block
+  // of the MLPs (512 rows, nn/fused.hpp), so the chunked and blocked paths run.
   const Mesh mesh = jitter(icosphere(4), 0.01, 7);  // 5,120 faces
   MeshFeatures features = buildMeshFeatures(mesh, config, /*useCache=*/false);
   torch::manual_seed(3);

@@ -115,7 +115,7 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress,
   candidates.insert(candidates.end(), cfg.checkpoints.begin(), cfg.checkpoints.end());
   if (!cfg.model.empty() && !candidates.empty())
     throw InputError("retarget", "give a checkpoint (--checkpoint) or a shipped model (--model), not both");
-  if (candidates.empty()) candidates = shippedCandidates(cfg.model, shippedGeneralModel());
+  if (candidates.empty()) candidates = shippedCandidates(cfg.model, cfg.motion, shippedGeneralModel());
   const CheckpointChoice choice = chooseCheckpoint(candidates, cfg.motion);
   cfg.checkpoint = choice.path;
   if (choice.warning) spdlog::warn("retarget: {}: {}", choice.path, choice.reason);

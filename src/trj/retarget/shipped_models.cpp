@@ -2,9 +2,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <set>
 
+#include "trj/body/pose_coverage.hpp"
 #include "trj/config/json_config.hpp"
 #include "trj/core/error.hpp"
 #include "trj/core/project_file.hpp"
@@ -71,10 +73,10 @@ std::string verifyShippedModel(const ShippedModel& m) {
   return "";
 }
 
-std::vector<std::string> shippedCandidates(const std::string& model, const std::string& fallback) {
+std::vector<std::string> shippedCandidates(const std::string& model, const std::string& motion,
+                                           const std::string& fallback) {
   const std::string manifest = shippedModelsManifest();
   std::error_code ec;
-  std::vector<std::string> candidates;
   if (fs::exists(manifest, ec)) {
     const std::vector<ShippedModel> models = readModelManifest(manifest);
     if (!model.empty()) {
@@ -83,21 +85,30 @@ std::vector<std::string> shippedCandidates(const std::string& model, const std::
       if (!problem.empty()) throw InputError(m.file, "shipped model '" + m.name + "': " + problem + " (" + manifest + ")");
       return {m.file};
     }
-    for (const ShippedModel& m : models) {
-      const std::string problem = verifyShippedModel(m);
-      if (problem.empty()) candidates.push_back(m.file);
-      else spdlog::warn("shipped model '{}' ({}) left out: {}", m.name, m.file, problem);
+    // The order of preference: trained on the motion's category (fewest categories
+    // first), general, the rest; manifest order within each.
+    const std::string name = motion.rfind("builtin:", 0) == 0 ? motion.substr(8) : motion;
+    const bool builtin = isBuiltinMotion(name);
+    auto rank = [&](const ShippedModel& m) -> size_t {
+      const auto& c = m.categories;
+      if (builtin && std::find(c.begin(), c.end(), name) != c.end()) return c.size();
+      return c.empty() ? 1'000'000 : 2'000'000;
+    };
+    std::vector<const ShippedModel*> order;
+    for (const ShippedModel& m : models) order.push_back(&m);
+    std::stable_sort(order.begin(), order.end(), [&](auto* a, auto* b) { return rank(*a) < rank(*b); });
+    for (const ShippedModel* m : order) {
+      const std::string problem = verifyShippedModel(*m);
+      if (problem.empty()) return {m->file};
+      spdlog::warn("shipped model '{}' ({}) left out: {}", m->name, m->file, problem);
     }
   } else if (!model.empty()) {
     throw InputError(manifest, "no model manifest, so no shipped model '" + model + "'");
   }
-  if (candidates.empty()) {
-    if (!fs::exists(fallback, ec))
-      throw InputError("retarget", "no checkpoint given (--checkpoint or key 'checkpoint') and no shipped model (" + manifest +
-                                       ", " + fallback + ")");
-    candidates.push_back(fallback);
-  }
-  return candidates;
+  if (!fs::exists(fallback, ec))
+    throw InputError("retarget", "no checkpoint given (--checkpoint or key 'checkpoint') and no shipped model (" + manifest +
+                                     ", " + fallback + ")");
+  return {fallback};
 }
 
 }  // namespace trj

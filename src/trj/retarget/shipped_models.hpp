@@ -37,13 +37,18 @@ std::vector<ShippedModel> readModelManifest(const std::string& path);
 const ShippedModel& findShippedModel(const std::vector<ShippedModel>& models, const std::string& name,
                                      const std::string& manifest);
 
-/// The checkpoints `trj retarget` chooses among when it is given none: the shipped
-/// model named `model`, or (`model` empty) every shipped model whose file matches the
-/// manifest, the others left out with a warning; `fallback` (the general model) when
-/// there is no manifest or nothing in it is usable. Throws InputError naming the
-/// model or manifest if `model` is not there or its file is not the manifest's, or if
-/// there is nothing to use at all.
-std::vector<std::string> shippedCandidates(const std::string& model, const std::string& fallback);
+/// The checkpoint `trj retarget` takes when it is given none, for `motion` (a
+/// built-in motion's name, "builtin:NAME", or a file): the shipped model named
+/// `model`; or (`model` empty) the one the manifest lists as trained on the motion's
+/// built-in category (the fewest categories first), else a general one (no
+/// categories), else any, in manifest order. Only the file taken is read and checked
+/// (size and SHA-256): one that does not match is left out with a warning and the
+/// next is tried. `fallback` (the general model) when there is no manifest or nothing
+/// in it is usable. Throws InputError naming the model or manifest if `model` is not
+/// there or its file is not the manifest's, or if there is nothing to use at all.
+/// Returns one path (a list, for retarget.hpp's chooseCheckpoint).
+std::vector<std::string> shippedCandidates(const std::string& model, const std::string& motion,
+                                           const std::string& fallback);
 
 /// "" when `m.file` exists with the manifest's size and SHA-256, else what differs
 /// ("missing", "12 bytes, the manifest says 1400000", "checksum differs").
