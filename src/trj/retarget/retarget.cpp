@@ -75,30 +75,27 @@ CheckpointChoice chooseCheckpoint(const std::vector<std::string>& candidates, co
   if (candidates.empty()) throw InputError("retarget", "no checkpoint to choose from");
   const std::string name = motion.rfind("builtin:", 0) == 0 ? motion.substr(8) : motion;
   const bool builtin = isBuiltinMotion(name);
-  std::vector<std::vector<std::string>> categories;
-  for (const auto& c : candidates) categories.push_back(loadCheckpoint(c).config.data.categories);
-  auto list = [](const std::vector<std::string>& v) {
-    std::string out;
-    for (const auto& x : v) out += (out.empty() ? "" : ", ") + x;
-    return out;
-  };
-  int best = -1;
-  if (builtin)
-    for (size_t i = 0; i < candidates.size(); ++i)
-      if (std::find(categories[i].begin(), categories[i].end(), name) != categories[i].end() &&
-          (best < 0 || categories[i].size() < categories[size_t(best)].size()))
-        best = int(i);
-  if (best >= 0) return {candidates[size_t(best)], "trained on the motion's category '" + name + "'", false};
-  for (size_t i = 0; i < candidates.size(); ++i)
-    if (categories[i].empty())
-      return {candidates[i],
-              std::string("a general model (trained on every category), for ") +
-                  (builtin ? "'" + name + "', which no candidate was trained on alone" : "a motion that is not a built-in category"),
-              false};
-  return {candidates[0],
-          "trained on " + list(categories[0]) + " only: a motion outside those may come out as one of them; "
-          "give a general model (" + shippedGeneralModel() + ") among the checkpoints",
-          true};
+  std::vector<LoadedCheckpoint> loaded;
+  for (const auto& c : candidates) loaded.push_back(loadCheckpoint(c));
+  size_t best = 0, bestFit = kOtherFit + 1;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    const size_t fit = motionFit(loaded[i].config.data.categories, motion);
+    if (fit < bestFit) best = i, bestFit = fit;
+  }
+  CheckpointChoice choice{candidates[best], "", false, std::move(loaded[best])};
+  if (bestFit < kGeneralFit) {
+    choice.reason = "trained on the motion's category '" + name + "'";
+  } else if (bestFit == kGeneralFit) {
+    choice.reason = std::string("a general model (trained on every category), for ") +
+                    (builtin ? "'" + name + "', which no candidate was trained on alone" : "a motion that is not a built-in category");
+  } else {
+    std::string list;
+    for (const auto& x : choice.checkpoint.config.data.categories) list += (list.empty() ? "" : ", ") + x;
+    choice.reason = "trained on " + list + " only: a motion outside those may come out as one of them; "
+                    "give a general model (" + shippedGeneralModel() + ") among the checkpoints";
+    choice.warning = true;
+  }
+  return choice;
 }
 
 double retargetMemoryEstimate(int64_t faces, const ModelConfig& mc) {
@@ -116,7 +113,7 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress,
   if (!cfg.model.empty() && !candidates.empty())
     throw InputError("retarget", "give a checkpoint (--checkpoint) or a shipped model (--model), not both");
   if (candidates.empty()) candidates = shippedCandidates(cfg.model, cfg.motion, shippedGeneralModel());
-  const CheckpointChoice choice = chooseCheckpoint(candidates, cfg.motion);
+  CheckpointChoice choice = chooseCheckpoint(candidates, cfg.motion);
   cfg.checkpoint = choice.path;
   if (choice.warning) spdlog::warn("retarget: {}: {}", choice.path, choice.reason);
   else if (candidates.size() > 1 || cfgIn.checkpoint.empty()) spdlog::info("retarget: using {} ({})", choice.path, choice.reason);
@@ -136,7 +133,7 @@ std::vector<nlohmann::json> retarget(const RetargetConfig& cfgIn, bool progress,
     refuseToReplace((fs::path(cfg.out) / fs::path(m).stem()).string(), overwrite,
                     "holds an earlier result of this mesh");
   auto t0 = std::chrono::steady_clock::now();
-  LoadedCheckpoint ck = loadCheckpoint(cfg.checkpoint);
+  LoadedCheckpoint ck = std::move(choice.checkpoint);
   TrjModel model = ck.model;
   model->eval();
   const ModelConfig& mc = ck.config.model;

@@ -18,6 +18,7 @@
 
 #include "trj/config/model_config.hpp"
 #include "trj/config/retarget_config.hpp"
+#include "trj/train/checkpoint.hpp"
 
 namespace trj {
 
@@ -37,6 +38,7 @@ struct CheckpointChoice {
   std::string path;
   std::string reason;     ///< one line: why this one
   bool warning = false;   ///< the motion lies outside what the chosen model was trained on
+  LoadedCheckpoint checkpoint;  ///< the chosen one, as read to choose it
 };
 CheckpointChoice chooseCheckpoint(const std::vector<std::string>& candidates, const std::string& motion);
 

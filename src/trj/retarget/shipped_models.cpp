@@ -73,6 +73,13 @@ std::string verifyShippedModel(const ShippedModel& m) {
   return "";
 }
 
+size_t motionFit(const std::vector<std::string>& categories, const std::string& motion) {
+  const std::string name = motion.rfind("builtin:", 0) == 0 ? motion.substr(8) : motion;
+  if (isBuiltinMotion(name) && std::find(categories.begin(), categories.end(), name) != categories.end())
+    return categories.size();
+  return categories.empty() ? kGeneralFit : kOtherFit;
+}
+
 std::vector<std::string> shippedCandidates(const std::string& model, const std::string& motion,
                                            const std::string& fallback) {
   const std::string manifest = shippedModelsManifest();
@@ -85,18 +92,12 @@ std::vector<std::string> shippedCandidates(const std::string& model, const std::
       if (!problem.empty()) throw InputError(m.file, "shipped model '" + m.name + "': " + problem + " (" + manifest + ")");
       return {m.file};
     }
-    // The order of preference: trained on the motion's category (fewest categories
-    // first), general, the rest; manifest order within each.
-    const std::string name = motion.rfind("builtin:", 0) == 0 ? motion.substr(8) : motion;
-    const bool builtin = isBuiltinMotion(name);
-    auto rank = [&](const ShippedModel& m) -> size_t {
-      const auto& c = m.categories;
-      if (builtin && std::find(c.begin(), c.end(), name) != c.end()) return c.size();
-      return c.empty() ? 1'000'000 : 2'000'000;
-    };
+    // By motionFit, manifest order among equals.
     std::vector<const ShippedModel*> order;
     for (const ShippedModel& m : models) order.push_back(&m);
-    std::stable_sort(order.begin(), order.end(), [&](auto* a, auto* b) { return rank(*a) < rank(*b); });
+    std::stable_sort(order.begin(), order.end(), [&](auto* a, auto* b) {
+      return motionFit(a->categories, motion) < motionFit(b->categories, motion);
+    });
     for (const ShippedModel* m : order) {
       const std::string problem = verifyShippedModel(*m);
       if (problem.empty()) return {m->file};

@@ -5,6 +5,7 @@
 // `trj models` lists them.
 #pragma once
 
+#include <cstddef>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -36,6 +37,13 @@ std::vector<ShippedModel> readModelManifest(const std::string& path);
 /// The model named `name`; InputError listing the names there are otherwise.
 const ShippedModel& findShippedModel(const std::vector<ShippedModel>& models, const std::string& name,
                                      const std::string& manifest);
+
+/// How well a model trained on `categories` (empty: every category, a general model)
+/// suits `motion` (a built-in motion's name, "builtin:NAME", or a file); lower is
+/// better: trained on the motion's built-in category (the number of categories, so
+/// the fewest first), then general (kGeneralFit), then anything else (kOtherFit).
+constexpr size_t kGeneralFit = 1'000'000, kOtherFit = 2'000'000;
+size_t motionFit(const std::vector<std::string>& categories, const std::string& motion);
 
 /// The checkpoint `trj retarget` takes when it is given none, for `motion` (a
 /// built-in motion's name, "builtin:NAME", or a file): the shipped model named
